@@ -1,0 +1,66 @@
+//! The `scope` command-line tool: a thin layer over the `scope` library.
+//!
+//! Every subcommand lives in its own module under `cli/`; this file only parses and dispatches,
+//! and turns any error into one line on stderr with a non-zero exit code.
+
+use clap::{Parser, Subcommand};
+
+mod cli;
+
+/// Evolve robot controllers on frequency-compressed inputs (the SCOPE study).
+#[derive(Parser)]
+#[command(name = "scope", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compress a numeric CSV matrix with the orthonormal 2D DCT-II and keep a low-frequency block.
+    Dct(cli::dct::Args),
+    /// Run one controller on the simulated hexapod and print a JSON summary.
+    Simulate(cli::simulate::Args),
+    /// Evolve one controller with the steady-state GA (resumable).
+    Evolve(cli::evolve::Args),
+    /// Show the resolved configuration of a preset or file.
+    #[command(subcommand)]
+    Config(cli::config::Command),
+    /// Run many seeds per method, J at a time, resumable.
+    Compare(cli::compare::Args),
+    /// Statistics, plots and a markdown report for a tree of runs.
+    Report(cli::report::Args),
+    /// Statistical tests on users' own data.
+    #[command(subcommand)]
+    Stats(cli::stats::Command),
+    /// Write a self-contained HTML page that replays a gait in 3D.
+    Replay(cli::replay::Args),
+    /// Pictures of the compression: a pose history, its DCT magnitudes, the energy ratio.
+    DctView(cli::dct_view::Args),
+    /// Write (and optionally submit) a Slurm job array for many runs.
+    Slurm(cli::slurm::Args),
+    /// Runs finished / running / not started / failed in a run tree.
+    Status(cli::status::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dct(a) => cli::dct::run(a),
+        Command::Simulate(a) => cli::simulate::run(a),
+        Command::Evolve(a) => cli::evolve::run(a),
+        Command::Config(c) => cli::config::run(c),
+        Command::Compare(a) => cli::compare::run(a),
+        Command::Report(a) => cli::report::run(a),
+        Command::Stats(c) => cli::stats::run(c),
+        Command::Replay(a) => cli::replay::run(a),
+        Command::DctView(a) => cli::dct_view::run(a),
+        Command::Slurm(a) => cli::slurm::run(a),
+        Command::Status(a) => cli::status::run(a),
+    };
+    if let Err(err) = result {
+        // One line: the whole context chain, joined by ": ".
+        eprintln!("error: {err:#}");
+        std::process::exit(cli::exit_code(&err));
+    }
+}
