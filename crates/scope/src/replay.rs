@@ -1,1 +1,396 @@
-//! placeholder (work in progress).
+//! A self-contained HTML page that replays recorded trials of the hexapod in 3D.
+//!
+//! [`render_html`] turns a trace (one [`TraceRow`] per control step, see docs/design.md "Trace")
+//! into one HTML file: the page template, its stylesheet and its script (crates/scope/web/, built
+//! into the binary with `include_str!`) and the data as inline JSON. The page needs no network:
+//! it has no external script, style, font or image, and no `http(s)` URL at all.
+//!
+//! The script draws, with a small hand-written canvas-2D perspective renderer, the body (a box
+//! [`BODY_SIZE_M`] oriented by the body quaternion), the 18 leg segments through the recorded
+//! world points (hip → knee → ankle → foot per leg), the feet (filled when in contact), a ground
+//! grid, the body's path and the straight line from the trial's start that the fitness measures.
+//! It has play / pause, speed, a time scrubber, four cameras (follow, chase, orbit, fixed) and a
+//! panel with the time, the distance so far, the trial and the 54 gait parameters in force.
+//!
+//! ## Embedded data (schema `scope-replay-1`, [`ReplayData`])
+//! Per frame, in flat arrays: `step`, `t_s` (rounded to 0.1 ms), `body` (x, y, z; 1 mm), `quat`
+//! (w, x, y, z; 1e-4), `points` (6 legs × 4 points × xyz, legs in [`LEG_NAMES`] order; 1 mm),
+//! `contact` (bit `l` set when leg `l`'s foot touches the ground) and `distance_m` (exact). The
+//! 54 gait parameters are stored only when they change (`params`, rounded to 1e-4 rad). `trials`
+//! lists each trial's frame span and its final distance, which is the simulator's fitness for that
+//! trial (`TrialResult::distance_m`, the trace's last `distance_m`), kept at full precision.
+//! A 15 s trial (470 steps) takes about 0.25 MB.
+
+use serde::{Deserialize, Serialize};
+
+// TODO(replay): replace with `scope_sim::TraceRow` when scope-sim's trace lands.
+pub use standin::TraceRow;
+
+/// The leg order of the trace and the pose history: right rear, middle, front; left rear,
+/// middle, front.
+pub const LEG_NAMES: [&str; 6] = ["RP", "RM", "RA", "LP", "LM", "LA"];
+
+/// The motor order of the gait parameters (motor `i` reads phase, amplitude, offset from
+/// `p[3i]`, `p[3i+1]`, `p[3i+2]`): coxa, femur, tibia of each leg in [`LEG_NAMES`] order.
+pub const MOTOR_NAMES: [&str; 18] = [
+    "RPC", "RPF", "RPT", "RMC", "RMF", "RMT", "RAC", "RAF", "RAT", "LPC", "LPF", "LPT", "LMC",
+    "LMF", "LMT", "LAC", "LAF", "LAT",
+];
+
+/// The body box drawn by the page: length (x), width (y), height (z), in metres.
+pub const BODY_SIZE_M: [f64; 3] = [2.4, 1.0, 0.25];
+
+/// Radius of the spherical foot, in metres.
+pub const FOOT_RADIUS_M: f64 = 0.15;
+
+/// The name of the data schema embedded in the page.
+pub const FORMAT: &str = "scope-replay-1";
+
+const TEMPLATE: &str = include_str!("../web/replay.html");
+const STYLE: &str = include_str!("../web/replay.css");
+const SCRIPT: &str = include_str!("../web/replay.js");
+
+/// What the page shows besides the trace: a title and where the gait came from.
+#[derive(Debug, Clone, Default)]
+pub struct ReplayMeta {
+    /// Page title, e.g. "scope replay: tripod gait".
+    pub title: String,
+    /// One line naming the source, e.g. "--gait tripod, preset paper, 1 trial".
+    pub source: String,
+}
+
+/// Why a trace cannot be replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The trace has no rows.
+    #[error("the trace has no rows")]
+    Empty,
+    /// A value is NaN or infinite (JSON cannot carry it and the page could not draw it).
+    #[error("trace row {row} (trial {trial}, step {step}): {field} is not finite")]
+    NonFinite {
+        /// Row index in the trace (0-based, header not counted).
+        row: usize,
+        /// The row's trial.
+        trial: u64,
+        /// The row's step.
+        step: u64,
+        /// The column, named as in the trace CSV header.
+        field: String,
+    },
+    /// The embedded data could not be serialised (not expected for finite values).
+    #[error("cannot serialise the replay data: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// One trial's frames in the page: `start..end` (frame indices) and its final distance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialSpan {
+    /// The trial number from the trace.
+    pub trial: u64,
+    /// First frame of the trial.
+    pub start: usize,
+    /// One past the last frame of the trial.
+    pub end: usize,
+    /// The trial's fitness: the `distance_m` of its last row, unrounded.
+    pub distance_m: f64,
+}
+
+/// The gait parameters in force from frame `frame` until the next [`ParamSet`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamSet {
+    /// First frame at which these parameters are in force.
+    pub frame: usize,
+    /// The 54 gait parameters (rounded to 1e-4 rad).
+    pub p: Vec<f64>,
+}
+
+/// The data embedded in the page (schema [`FORMAT`]); see the module docs for units and rounding.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplayData {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Page title.
+    pub title: String,
+    /// Where the gait came from.
+    pub source: String,
+    /// [`LEG_NAMES`].
+    pub legs: Vec<String>,
+    /// [`MOTOR_NAMES`].
+    pub motors: Vec<String>,
+    /// [`BODY_SIZE_M`].
+    pub body_size_m: [f64; 3],
+    /// [`FOOT_RADIUS_M`].
+    pub foot_radius_m: f64,
+    /// The trials, in trace order; their spans cover all frames.
+    pub trials: Vec<TrialSpan>,
+    /// Step of each frame.
+    pub step: Vec<u64>,
+    /// Time of each frame, s.
+    pub t_s: Vec<f64>,
+    /// Body position, 3 per frame, m.
+    pub body: Vec<f64>,
+    /// Body orientation quaternion (w, x, y, z), 4 per frame.
+    pub quat: Vec<f64>,
+    /// Hip, knee, ankle, foot of each leg, 72 per frame, m.
+    pub points: Vec<f64>,
+    /// Contact bit mask per frame (bit `l` = leg `l` in [`LEG_NAMES`] order).
+    pub contact: Vec<u8>,
+    /// Ground-plane distance from the trial's start, per frame, m (unrounded).
+    pub distance_m: Vec<f64>,
+    /// The gait parameters, stored when they change.
+    pub params: Vec<ParamSet>,
+}
+
+/// Rounds `x` to `decimals` decimal places, mapping −0 to +0 so the JSON stays short.
+///
+/// `round(x·10^d) / 10^d` divides an integer by an exact power of ten, so the result is the double
+/// nearest to the decimal and serialises as at most `d` decimals.
+fn round_to(x: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    (x * scale).round() / scale + 0.0
+}
+
+/// Decimal places of positions in the page (1 mm).
+pub const POSITION_DECIMALS: i32 = 3;
+/// Decimal places of quaternion components in the page.
+pub const QUAT_DECIMALS: i32 = 4;
+/// Decimal places of times in the page (0.1 ms).
+pub const TIME_DECIMALS: i32 = 4;
+/// Decimal places of gait parameters in the page (1e-4 rad).
+pub const PARAM_DECIMALS: i32 = 4;
+
+/// Builds the data embedded in the page from a trace (all its rows, in order).
+pub fn replay_data(trace: &[TraceRow], meta: &ReplayMeta) -> Result<ReplayData, ReplayError> {
+    if trace.is_empty() {
+        return Err(ReplayError::Empty);
+    }
+    check_finite(trace)?;
+    let n = trace.len();
+    let mut d = ReplayData {
+        format: FORMAT.to_owned(),
+        title: meta.title.clone(),
+        source: meta.source.clone(),
+        legs: LEG_NAMES.iter().map(|s| (*s).to_owned()).collect(),
+        motors: MOTOR_NAMES.iter().map(|s| (*s).to_owned()).collect(),
+        body_size_m: BODY_SIZE_M,
+        foot_radius_m: FOOT_RADIUS_M,
+        trials: Vec::new(),
+        step: Vec::with_capacity(n),
+        t_s: Vec::with_capacity(n),
+        body: Vec::with_capacity(3 * n),
+        quat: Vec::with_capacity(4 * n),
+        points: Vec::with_capacity(72 * n),
+        contact: Vec::with_capacity(n),
+        distance_m: Vec::with_capacity(n),
+        params: Vec::new(),
+    };
+    for (i, row) in trace.iter().enumerate() {
+        let new_trial = d.trials.last().is_none_or(|t| t.trial != row.trial);
+        if new_trial {
+            d.trials.push(TrialSpan {
+                trial: row.trial,
+                start: i,
+                end: i,
+                distance_m: row.distance_m,
+            });
+        }
+        if let Some(t) = d.trials.last_mut() {
+            t.end = i + 1;
+            t.distance_m = row.distance_m;
+        }
+        d.step.push(row.step);
+        d.t_s.push(round_to(row.t_s, TIME_DECIMALS));
+        d.body
+            .extend(row.body_pos.iter().map(|&x| round_to(x, POSITION_DECIMALS)));
+        d.quat
+            .extend(row.body_quat.iter().map(|&x| round_to(x, QUAT_DECIMALS)));
+        for leg in &row.points {
+            for p in leg {
+                d.points
+                    .extend(p.iter().map(|&x| round_to(x, POSITION_DECIMALS)));
+            }
+        }
+        let mask = row
+            .contact
+            .iter()
+            .enumerate()
+            .fold(0u8, |m, (l, &c)| if c { m | (1 << l) } else { m });
+        d.contact.push(mask);
+        d.distance_m.push(row.distance_m);
+        let p: Vec<f64> = row
+            .params
+            .iter()
+            .map(|&x| round_to(x, PARAM_DECIMALS))
+            .collect();
+        if d.params.last().is_none_or(|last| last.p != p) {
+            d.params.push(ParamSet { frame: i, p });
+        }
+    }
+    Ok(d)
+}
+
+/// Renders the self-contained replay page of a trace (see the module docs).
+pub fn render_html(trace: &[TraceRow], meta: &ReplayMeta) -> Result<String, ReplayError> {
+    let data = replay_data(trace, meta)?;
+    // Inside <script>, "</script" would end the element: JSON allows "\u003c" for '<' in strings
+    // (numbers never contain it), so escape every '<'.
+    let json = serde_json::to_string(&data)?.replace('<', "\\u003c");
+    Ok(fill(
+        TEMPLATE,
+        &[
+            ("__TITLE__", &html_escape(&meta.title)),
+            ("__STYLE__", STYLE),
+            ("__SCRIPT__", SCRIPT),
+            ("__DATA__", &json),
+        ],
+    ))
+}
+
+/// Reads the data back out of a page written by [`render_html`] (for tests and tools).
+pub fn extract_data(html: &str) -> Option<ReplayData> {
+    let open = r#"<script type="application/json" id="scope-data">"#;
+    let start = html.find(open)? + open.len();
+    let len = html[start..].find("</script>")?;
+    serde_json::from_str(&html[start..start + len]).ok()
+}
+
+/// Replaces each placeholder of `template` once, in one pass, so that text substituted for one
+/// placeholder is never scanned for another.
+fn fill(template: &str, subs: &[(&str, &str)]) -> String {
+    let mut out =
+        String::with_capacity(template.len() + subs.iter().map(|s| s.1.len()).sum::<usize>());
+    let mut rest = template;
+    loop {
+        let next = subs
+            .iter()
+            .filter_map(|(k, v)| rest.find(k).map(|at| (at, *k, *v)))
+            .min_by_key(|s| s.0);
+        match next {
+            Some((at, key, value)) => {
+                out.push_str(&rest[..at]);
+                out.push_str(value);
+                rest = &rest[at + key.len()..];
+            }
+            None => {
+                out.push_str(rest);
+                return out;
+            }
+        }
+    }
+}
+
+/// Escapes text for an HTML element's content.
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn check_finite(trace: &[TraceRow]) -> Result<(), ReplayError> {
+    for (i, row) in trace.iter().enumerate() {
+        let bad = |field: String| ReplayError::NonFinite {
+            row: i,
+            trial: row.trial,
+            step: row.step,
+            field,
+        };
+        let named = [("t_s", row.t_s), ("distance_m", row.distance_m)];
+        if let Some((name, _)) = named.iter().find(|(_, x)| !x.is_finite()) {
+            return Err(bad((*name).to_owned()));
+        }
+        for (k, x) in row.body_pos.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(bad(format!("body_{}", ["x", "y", "z"][k])));
+            }
+        }
+        for (k, x) in row.body_quat.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(bad(format!("body_q{}", ["w", "x", "y", "z"][k])));
+            }
+        }
+        for (l, leg) in row.points.iter().enumerate() {
+            for (p, pt) in leg.iter().enumerate() {
+                for (a, x) in pt.iter().enumerate() {
+                    if !x.is_finite() {
+                        let part = ["hip", "knee", "ankle", "foot"][p];
+                        return Err(bad(format!(
+                            "{}_{part}_{}",
+                            LEG_NAMES[l],
+                            ["x", "y", "z"][a]
+                        )));
+                    }
+                }
+            }
+        }
+        if let Some(k) = row.params.iter().position(|x| !x.is_finite()) {
+            return Err(bad(format!("p{k}")));
+        }
+    }
+    Ok(())
+}
+
+mod standin {
+    //! Stand-in for `scope_sim::TraceRow` (same columns as docs/design.md "Trace").
+    /// One control step of a recorded trial.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct TraceRow {
+        /// Trial number.
+        pub trial: u64,
+        /// Control step within the trial.
+        pub step: u64,
+        /// Simulation time, s.
+        pub t_s: f64,
+        /// Body position, m.
+        pub body_pos: [f64; 3],
+        /// Body quaternion (w, x, y, z).
+        pub body_quat: [f64; 4],
+        /// Joint angles, rad, motor order.
+        pub q: [f64; 18],
+        /// Hip, knee, ankle, foot of each leg, m.
+        pub points: [[[f64; 3]; 4]; 6],
+        /// Foot contact per leg.
+        pub contact: [bool; 6],
+        /// Ground-plane distance from the trial's start, m.
+        pub distance_m: f64,
+        /// The 54 gait parameters in force.
+        pub params: [f64; 54],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fill_replaces_each_placeholder_once_without_rescanning() {
+        let out = fill("a __X__ b __Y__ c", &[("__X__", "__Y__"), ("__Y__", "y")]);
+        assert_eq!(out, "a __Y__ b y c");
+    }
+
+    #[test]
+    fn assets_have_no_stray_placeholders_or_script_ends() {
+        for asset in [STYLE, SCRIPT] {
+            for key in ["__TITLE__", "__STYLE__", "__SCRIPT__", "__DATA__"] {
+                assert!(!asset.contains(key), "asset contains {key}");
+            }
+            assert!(!asset.to_ascii_lowercase().contains("</script"));
+        }
+    }
+
+    #[test]
+    fn rounding_gives_short_decimal_json() {
+        assert_eq!(
+            serde_json::to_string(&round_to(1.234_567, 3)).unwrap(),
+            "1.235"
+        );
+        assert_eq!(
+            serde_json::to_string(&round_to(-0.000_1, 3)).unwrap(),
+            "0.0"
+        );
+        assert_eq!(
+            serde_json::to_string(&round_to(-12.345_67, 4)).unwrap(),
+            "-12.3457"
+        );
+    }
+}
