@@ -162,6 +162,9 @@ impl SteadyStateGa {
 
     /// The next batch to evaluate: the initial population first, then the two children of the
     /// next generation. If a batch is already pending (asked, not told), returns it again.
+    ///
+    /// Cannot fail today (the state is validated on construction and deserialisation); the
+    /// `Result` leaves room for checks without an API change.
     pub fn ask(&mut self) -> Result<Batch, EvoError> {
         let s = &mut self.state;
         if s.pending.is_none() {
