@@ -1,1 +1,96 @@
-//! placeholder
+//! # scope-dct
+//!
+//! Frequency-domain compression of pose histories, as in the SCOPE study (O'Connor et al.,
+//! 2025): the orthonormal 2D DCT-II of an `N × M` input, of which only the top-left `k1 × k2`
+//! block of low frequencies is kept, flattened and handed to a policy. Usable on its own: no
+//! physics, no optimiser.
+//!
+//! ## Conventions
+//!
+//! Inputs and outputs are row-major `&[f64]` slices. The transform is the *orthonormal* DCT-II
+//! (scipy's `norm="ortho"`):
+//!
+//! ```text
+//! C[u,v] = a(u) b(v) Σ_x Σ_y X[x,y] cos(π(2x+1)u / 2N) cos(π(2y+1)v / 2M)
+//! a(0) = sqrt(1/N), a(u>0) = sqrt(2/N); b likewise with M
+//! C = D_N · X · D_Mᵀ,   Σ C² = Σ X²  (Parseval)
+//! ```
+//!
+//! so [`Dct2Plan`] `(N, M, k1, k2)` returns `scipy.fft.dctn(X, norm="ortho")[:k1, :k2]` (checked
+//! against a committed scipy fixture to 1e-12 relative). [`Idct2Plan`] is the orthonormal
+//! DCT-III of the zero-padded block (`scipy.fft.idctn(.., norm="ortho")`), [`Dct2Plan3d`] /
+//! [`Idct2Plan3d`] the same for `N × M × P` tensors.
+//!
+//! ## What is here
+//!
+//! - [`Dct2Plan`]: planned `N × M → k1 × k2` transform; no allocation per call.
+//! - [`Compressor`]: a plan plus a [`Selection`] (top-left block, top-K by magnitude with a
+//!   freezable mask, percentile sparsification) and a flattening [`Order`] (row-major like the
+//!   authors' release, or column-major like the paper's text).
+//! - [`Idct2Plan`], [`dct2`], [`idct2`]: the full transform and reconstruction from a kept block.
+//! - [`energy`], [`retained_energy_ratio`], [`smallest_k2_for_ratio`]: `E`, `ρ(k1, k2)` and the
+//!   smallest block that keeps a given share of the energy.
+//! - [`Dct2Plan3d`], [`Idct2Plan3d`]: the 3D extension.
+//!
+//! ## Example
+//!
+//! ```
+//! use scope_dct::{Compressor, Order, Selection, dct2, retained_energy_ratio, smallest_k2_for_ratio};
+//!
+//! // A smooth 6 × 450 "pose history": most of its energy is in the low frequencies.
+//! let (n, m) = (6, 450);
+//! let x: Vec<f64> = (0..n * m)
+//!     .map(|i| ((i / m) as f64 + 1.0) * (0.02 * (i % m) as f64).sin())
+//!     .collect();
+//!
+//! // The paper's compression: 6 × 9 block → 54 policy inputs.
+//! let mut c = Compressor::new(n, m, 6, 9, Selection::Block, Order::RowMajor)?;
+//! let mut inputs = vec![0.0; c.output_len()];
+//! c.compress(&x, &mut inputs)?;
+//! assert_eq!(inputs.len(), 54);
+//!
+//! // How much of the energy the block keeps, and the smallest k2 that keeps 95 %.
+//! let full = dct2(&x, n, m)?;
+//! let rho = retained_energy_ratio(&full, n, m, 6, 9)?;
+//! let (k2, rho95) = smallest_k2_for_ratio(&full, n, m, 6, 0.95)?;
+//! assert!(rho95 >= 0.95 && k2 <= m);
+//! println!("rho(6, 9) = {rho:.4}; 95 % needs k2 = {k2}");
+//!
+//! // Bad input is an error, never a panic.
+//! let mut bad = x.clone();
+//! bad[3 * m + 7] = f64::NAN;
+//! let err = c.compress(&bad, &mut inputs).unwrap_err();
+//! assert!(matches!(err, scope_dct::DctError::NonFinite { row: 3, col: 7, .. }));
+//! # Ok::<(), scope_dct::DctError>(())
+//! ```
+//!
+//! ## Choosing the path
+//!
+//! Each axis of a plan is computed by one of two [`Kernel`]s: rustdct's FFT-based DCT-II of the
+//! whole axis followed by truncation (cost ≈ `len · log₂ len` per fiber), or dot products with
+//! the `k` kept orthonormal basis rows (cost `k · len` per fiber, the "partial" path
+//! `D_N[:k1] · X · D_M[:k2]ᵀ`). [`Path::Auto`] (the default) uses the direct kernel on an axis
+//! when `k ≤ 3·log₂(len) + 4`, i.e. when only a few frequencies are kept, and orders the two
+//! axis passes so the larger reduction happens first. The constants come from
+//! `cargo bench -p scope-dct` on the development machine (see `benches/dct.rs`); the measured
+//! medians for the paper's 6×450 → 6×9 are in the README.
+//!
+//! ## Errors
+//!
+//! Every fallible function returns [`DctError`]: zero or too-large sizes, wrong slice lengths,
+//! non-finite input (with the position of the first bad value), out-of-range selection
+//! parameters. Nothing in this crate panics on bad input.
+
+mod axis;
+mod energy;
+mod error;
+mod plan2d;
+mod plan3d;
+mod select;
+
+pub use axis::{Kernel, basis_row};
+pub use energy::{energy, retained_energy_ratio, smallest_k2_for_ratio};
+pub use error::DctError;
+pub use plan2d::{Dct2Plan, Idct2Plan, Path, dct2, idct2};
+pub use plan3d::{Dct2Plan3d, Idct2Plan3d};
+pub use select::{Compressor, Order, Selection};
