@@ -1,2 +1,71 @@
-//! placeholder
+//! The robot world of the SCOPE study: the Micromagic Mantis hexapod in MuJoCo, the paper's
+//! CPG control loop and pose sensor, and one trial → one fitness (reference sheet §2–§4, §7).
+//!
+//! ```no_run
+//! use scope_sim::{SimConfig, Simulator, tripod_gait};
+//! let mut sim = Simulator::new(&SimConfig::default())?;
+//! let r = sim.run_trial(&mut tripod_gait());
+//! println!("walked {:.2} m in 15 s", r.distance_m);
+//! # Ok::<(), scope_sim::SimError>(())
+//! ```
+//!
+//! # Time
+//! A control step is `control_dt_s` = 32 ms (Webots' step in the paper). A control cycle is
+//! `read_steps` (1) + `track_steps` (97) control steps ≈ 3.14 s; a trial is `trial_steps` (470)
+//! control steps ≈ 15.04 s, so it has five cycles (the last one 78 steps long), each taking one
+//! frame and one controller call. MuJoCo integrates with `physics_dt_s` substeps inside each
+//! control step. The default 16 ms (2 substeps) with the implicitfast integrator passes every
+//! physical test of the crate and is the fastest setting that does (see the crate's README).
+//!
+//! # The model's naming convention
+//! Any MJCF works if it has a root body `torso` with a free joint, hinge joints
+//! `<LEG>_coxa`, `<LEG>_femur`, `<LEG>_tibia`, velocity actuators `<LEG>C`, `<LEG>F`, `<LEG>T`
+//! driving them, foot geoms `<LEG>_foot` (LEG in RP RM RA LP LM LA) and a first keyframe with the
+//! initial pose. See `assets/mantis.xml` for the sign conventions.
+
+mod config;
+mod error;
+mod gait;
+mod history;
+mod model;
+mod sim;
+mod trace;
+
+pub use config::{JointLimitsDeg, SimConfig, TrialMode};
+pub use error::SimError;
+pub use gait::{ConstantGait, Controller, cpg_target, tripod_gait};
+pub use history::{PoseHistory, PoseSensor};
+pub use model::{BUILTIN_MODEL_XML, JOINT_SUFFIXES, TORSO_BODY, joint_name};
+pub use sim::{SimSnapshot, Simulator, TrialResult, silence_mujoco_log};
+pub use trace::{TraceError, TraceRow, read_trace_csv, trace_header, write_trace_csv};
+
+/// Legs of the hexapod (rows of a pose frame).
+pub const LEGS: usize = 6;
+/// Values per leg in a pose frame: position, velocity, acceleration of coxa, femur, tibia.
+pub const FRAME_COLS: usize = 9;
+/// Motors (joints) of the hexapod.
+pub const MOTORS: usize = 18;
+/// Gait parameters a controller emits: phase, amplitude, offset for each motor.
+pub const GAIT_PARAMS: usize = 3 * MOTORS;
+
+/// Leg names in the reference order: right rear, middle, front; left rear, middle, front.
+pub const LEG_NAMES: [&str; LEGS] = ["RP", "RM", "RA", "LP", "LM", "LA"];
+/// Motor names in the reference order (leg, then C/F/T = coxa/femur/tibia); also the MJCF
+/// actuator names.
+pub const MOTOR_NAMES: [&str; MOTORS] = [
+    "RPC", "RPF", "RPT", "RMC", "RMF", "RMT", "RAC", "RAF", "RAT", "LPC", "LPF", "LPT", "LMC",
+    "LMF", "LMT", "LAC", "LAF", "LAT",
+];
+
+/// Re-export of the MuJoCo binding, for users who need more than this crate offers.
 pub use mujoco_rs;
+
+#[cfg(test)]
+mod tests {
+    fn assert_send<T: Send>() {}
+
+    #[test]
+    fn simulator_is_send() {
+        assert_send::<crate::Simulator>();
+    }
+}

@@ -1,0 +1,364 @@
+//! The configuration of the simulated world and of the control loop ([`SimConfig`]).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// How a trial starts.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum TrialMode {
+    /// The paper's protocol: the robot is placed once and never reset; each trial starts where the
+    /// last one left the robot (re-centred only beyond [`SimConfig::recentre_distance_m`]).
+    #[default]
+    Continuous,
+    /// Each trial starts from the model's keyframe, at simulation time 0 (independent trials).
+    Reset,
+}
+
+/// The control limits of the study (reference sheet §3), in degrees, as `[min, max]`.
+///
+/// Every commanded target is clamped into these (after the rate limit). They are control limits,
+/// not the model's hard stops.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointLimitsDeg {
+    /// Coxa (hip yaw): `[-15, 15]`.
+    pub coxa: [f64; 2],
+    /// Femur (hip pitch): `[40, 80]`.
+    pub femur: [f64; 2],
+    /// Tibia (knee): `[-150, -105]`.
+    pub tibia: [f64; 2],
+}
+
+impl Default for JointLimitsDeg {
+    fn default() -> Self {
+        JointLimitsDeg {
+            coxa: [-15.0, 15.0],
+            femur: [40.0, 80.0],
+            tibia: [-150.0, -105.0],
+        }
+    }
+}
+
+impl JointLimitsDeg {
+    /// The limits of joint `j` (0 = coxa, 1 = femur, 2 = tibia) in radians.
+    pub fn rad(&self, j: usize) -> [f64; 2] {
+        let d = [self.coxa, self.femur, self.tibia][j];
+        [d[0].to_radians(), d[1].to_radians()]
+    }
+}
+
+/// Everything about the simulated world and the control loop (reference sheet §2-§4, §7).
+///
+/// Defaults reproduce the paper's protocol; the preset files mirror them.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// The robot's MJCF file. `None` = the built-in Mantis (`assets/mantis.xml`, embedded in the
+    /// binary). A user's model must follow the naming conventions documented in that file.
+    pub model: Option<PathBuf>,
+    /// The physics substep in seconds; must divide `control_dt_s` (within 1e-6 relative).
+    /// Default 0.016 s = 2 substeps per control step (see the crate docs for why).
+    pub physics_dt_s: f64,
+    /// One control step (Webots' basicTimeStep): 0.032 s.
+    pub control_dt_s: f64,
+    /// Control steps per cycle during which the motors hold their targets before the frame is
+    /// taken and the policy runs: 1.
+    pub read_steps: usize,
+    /// Control steps per cycle of sine tracking after the read: 97.
+    pub track_steps: usize,
+    /// Control steps per trial (one fitness evaluation): 470 (about 15 s).
+    pub trial_steps: usize,
+    /// The CPG frequency F in Hz, the same for every motor: 0.5.
+    pub frequency_hz: f64,
+    /// The rate limit: each step the target is clamped to the measured angle ± this many degrees: 5.
+    pub rate_limit_deg: f64,
+    /// Linear slicing: the move to a new target is split into this many equal parts within the
+    /// control step (at most the number of physics substeps): 1.
+    pub slices: usize,
+    /// Frames in the pose history (the paper: 50, i.e. a 6 × 450 matrix).
+    pub history_frames: usize,
+    /// Continuous (the paper's) or reset trials.
+    pub mode: TrialMode,
+    /// The body counts as tipped over when the z-component of its up axis falls below this
+    /// (cos of the tilt angle; 0.5 = 60° of tilt).
+    pub tip_threshold: f64,
+    /// The control limits every commanded target is clamped into.
+    pub joint_limits_deg: JointLimitsDeg,
+    /// The servo's P gain in 1/s: the commanded joint velocity is P·(target − angle): 10 (Webots).
+    pub servo_p: f64,
+    /// The servo's velocity limit in rad/s: 10 (Webots' default max velocity).
+    pub max_velocity_rad_s: f64,
+    /// Overrides the Coulomb friction coefficient of every geom of the model (default: the
+    /// model's own, 12 for the built-in Mantis, as in the Webots world).
+    pub friction: Option<f64>,
+    /// Overrides the velocity gain kv (N·m·s/rad) of every actuator and lifts their force limits.
+    /// For experiments and for fault injection (an absurd gain must be survived as a fault).
+    pub actuator_kv: Option<f64>,
+    /// In continuous mode, the robot is moved back to the origin (x, y) between trials once it
+    /// is farther than this: 9000 m (as the release does).
+    pub recentre_distance_m: f64,
+    /// A state with any joint or body speed above this (rad/s or m/s) is a blow-up: 1000.
+    pub fault_speed_limit: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            model: None,
+            physics_dt_s: 0.016,
+            control_dt_s: 0.032,
+            read_steps: 1,
+            track_steps: 97,
+            trial_steps: 470,
+            frequency_hz: 0.5,
+            rate_limit_deg: 5.0,
+            slices: 1,
+            history_frames: 50,
+            mode: TrialMode::Continuous,
+            tip_threshold: 0.5,
+            joint_limits_deg: JointLimitsDeg::default(),
+            servo_p: 10.0,
+            max_velocity_rad_s: 10.0,
+            friction: None,
+            actuator_kv: None,
+            recentre_distance_m: 9000.0,
+            fault_speed_limit: 1000.0,
+        }
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::config(field, v, "must be a finite number > 0"))
+    }
+}
+
+impl SimConfig {
+    /// Physics substeps per control step: `control_dt_s / physics_dt_s`, rounded.
+    pub fn substeps(&self) -> usize {
+        (self.control_dt_s / self.physics_dt_s).round().max(1.0) as usize
+    }
+
+    /// The physics step actually used: `control_dt_s / substeps()` (so that the substeps add up
+    /// to the control step exactly, e.g. 0.032 / 3).
+    pub fn effective_physics_dt_s(&self) -> f64 {
+        self.control_dt_s / self.substeps() as f64
+    }
+
+    /// Control steps per control cycle: `read_steps + track_steps` (98 ≈ 3.14 s).
+    pub fn cycle_steps(&self) -> usize {
+        self.read_steps + self.track_steps
+    }
+
+    /// Checks every field; the error names the field, its value and the allowed range.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("control_dt_s", self.control_dt_s)?;
+        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {
+            return Err(SimError::config(
+                "physics_dt_s",
+                self.physics_dt_s,
+                "must be > 0 and divide sim.control_dt_s (e.g. 0.016 = 2 substeps, 0.010666667 = 3)",
+            ));
+        }
+        let ratio = self.control_dt_s / self.physics_dt_s;
+        let n = ratio.round();
+        if n < 1.0 || (ratio - n).abs() > 1e-6 * ratio || n > 10_000.0 {
+            return Err(SimError::config(
+                "physics_dt_s",
+                self.physics_dt_s,
+                format!(
+                    "must divide sim.control_dt_s = {} into 1..10000 equal substeps (e.g. 0.016 = 2 substeps, 0.010666667 = 3)",
+                    self.control_dt_s
+                ),
+            ));
+        }
+        if self.read_steps < 1 || self.read_steps > 1_000_000 {
+            return Err(SimError::config(
+                "read_steps",
+                self.read_steps,
+                "must be in 1..=1000000",
+            ));
+        }
+        if self.track_steps > 1_000_000 {
+            return Err(SimError::config(
+                "track_steps",
+                self.track_steps,
+                "must be in 0..=1000000",
+            ));
+        }
+        if self.trial_steps < 1 || self.trial_steps > 100_000_000 {
+            return Err(SimError::config(
+                "trial_steps",
+                self.trial_steps,
+                "must be in 1..=100000000",
+            ));
+        }
+        if !(self.frequency_hz.is_finite() && self.frequency_hz >= 0.0) {
+            return Err(SimError::config(
+                "frequency_hz",
+                self.frequency_hz,
+                "must be a finite number >= 0",
+            ));
+        }
+        positive("rate_limit_deg", self.rate_limit_deg)?;
+        if self.slices < 1 || self.slices > self.substeps() {
+            return Err(SimError::config(
+                "slices",
+                self.slices,
+                format!(
+                    "must be in 1..={} (the physics substeps per control step)",
+                    self.substeps()
+                ),
+            ));
+        }
+        if self.history_frames < 1 || self.history_frames > 100_000 {
+            return Err(SimError::config(
+                "history_frames",
+                self.history_frames,
+                "must be in 1..=100000",
+            ));
+        }
+        if !(self.tip_threshold.is_finite() && (-1.0..=1.0).contains(&self.tip_threshold)) {
+            return Err(SimError::config(
+                "tip_threshold",
+                self.tip_threshold,
+                "must be in [-1, 1]",
+            ));
+        }
+        let names = [
+            "joint_limits_deg.coxa",
+            "joint_limits_deg.femur",
+            "joint_limits_deg.tibia",
+        ];
+        let lims = [
+            self.joint_limits_deg.coxa,
+            self.joint_limits_deg.femur,
+            self.joint_limits_deg.tibia,
+        ];
+        for (name, l) in names.iter().zip(lims) {
+            if !(l[0].is_finite()
+                && l[1].is_finite()
+                && l[0] <= l[1]
+                && l[0] >= -360.0
+                && l[1] <= 360.0)
+            {
+                return Err(SimError::config(
+                    name,
+                    format!("[{}, {}]", l[0], l[1]),
+                    "must be [min, max] with -360 <= min <= max <= 360",
+                ));
+            }
+        }
+        positive("servo_p", self.servo_p)?;
+        positive("max_velocity_rad_s", self.max_velocity_rad_s)?;
+        if let Some(f) = self.friction
+            && !(f.is_finite() && f >= 0.0)
+        {
+            return Err(SimError::config(
+                "friction",
+                f,
+                "must be a finite number >= 0",
+            ));
+        }
+        if let Some(kv) = self.actuator_kv
+            && !(kv.is_finite() && kv >= 0.0)
+        {
+            return Err(SimError::config(
+                "actuator_kv",
+                kv,
+                "must be a finite number >= 0",
+            ));
+        }
+        positive("recentre_distance_m", self.recentre_distance_m)?;
+        positive("fault_speed_limit", self.fault_speed_limit)?;
+        if let Some(p) = &self.model
+            && p.as_os_str().is_empty()
+        {
+            return Err(SimError::config(
+                "model",
+                "\"\"",
+                "must be a path to an MJCF file, or absent for the built-in Mantis",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_follow_the_paper() {
+        let c = SimConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.cycle_steps(), 98);
+        assert_eq!(c.substeps(), 2);
+        assert!((c.trial_steps as f64 * c.control_dt_s - 15.04).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let c = SimConfig {
+            physics_dt_s: -1.0,
+            ..SimConfig::default()
+        };
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(
+            msg.starts_with("sim.physics_dt_s = -1: must be > 0 and divide sim.control_dt_s"),
+            "{msg}"
+        );
+        let c = SimConfig {
+            physics_dt_s: 0.01,
+            ..SimConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("sim.physics_dt_s = 0.01")
+        );
+        let c = SimConfig {
+            physics_dt_s: 0.032 / 3.0,
+            ..SimConfig::default()
+        };
+        c.validate().unwrap();
+        assert_eq!(c.substeps(), 3);
+        let c = SimConfig {
+            slices: 3,
+            ..SimConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("sim.slices = 3: must be in 1..=2")
+        );
+        let c = SimConfig {
+            tip_threshold: 2.0,
+            ..SimConfig::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("sim.tip_threshold = 2")
+        );
+    }
+
+    #[test]
+    fn serde_rejects_unknown_fields_and_fills_defaults() {
+        let c: SimConfig =
+            serde_json::from_str(r#"{"mode":"reset","physics_dt_s":0.008}"#).unwrap();
+        assert_eq!(c.mode, TrialMode::Reset);
+        assert_eq!(c.physics_dt_s, 0.008);
+        assert_eq!(c.trial_steps, 470);
+        assert!(serde_json::from_str::<SimConfig>(r#"{"phyics_dt_s":0.008}"#).is_err());
+    }
+}

@@ -1,0 +1,182 @@
+//! The pose sensor and the pose history it fills (reference sheet §2).
+
+use serde::{Deserialize, Serialize};
+
+use crate::{FRAME_COLS, LEGS, MOTORS};
+
+/// The pose-history matrix X: `LEGS` rows × `FRAME_COLS · frames` columns, row-major, newest
+/// frame first: `X = [frame_t, frame_t-1, …, frame_t-(frames-1)]`.
+///
+/// Row = leg (RP, RM, RA, LP, LM, LA); within a frame the 9 columns are
+/// `[coxa pos, vel, acc, femur pos, vel, acc, tibia pos, vel, acc]`, so entry
+/// `X[leg, 9·k + c]` is column `c` of the frame taken `k` cycles ago.
+/// It starts as zeros and is never cleared (a new controller sees its predecessor's frames).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PoseHistory {
+    frames: usize,
+    data: Vec<f64>,
+}
+
+impl PoseHistory {
+    /// An all-zero history of `frames` frames (at least 1).
+    pub fn new(frames: usize) -> Self {
+        let frames = frames.max(1);
+        PoseHistory {
+            frames,
+            data: vec![0.0; LEGS * FRAME_COLS * frames],
+        }
+    }
+
+    /// Rows of X: 6 (legs).
+    pub fn rows(&self) -> usize {
+        LEGS
+    }
+
+    /// Columns of X: `9 · frames` (450 in the paper).
+    pub fn cols(&self) -> usize {
+        FRAME_COLS * self.frames
+    }
+
+    /// Frames held.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// X as a row-major slice of `rows() · cols()` values.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// `X[row, col]`.
+    pub fn get(&self, row: usize, col: usize) -> f64 {
+        self.data[row * self.cols() + col]
+    }
+
+    /// Puts `frame` (row-major 6 × 9) in front and drops the oldest frame.
+    pub fn push_frame(&mut self, frame: &[f64; LEGS * FRAME_COLS]) {
+        let cols = self.cols();
+        for (leg, row) in self.data.chunks_exact_mut(cols).enumerate() {
+            row.copy_within(0..cols - FRAME_COLS, FRAME_COLS);
+            row[..FRAME_COLS].copy_from_slice(&frame[leg * FRAME_COLS..(leg + 1) * FRAME_COLS]);
+        }
+    }
+
+    /// Resets X to zeros (only for a fresh simulator; trials never call it).
+    pub(crate) fn clear(&mut self) {
+        self.data.fill(0.0);
+    }
+}
+
+/// Turns joint angles sampled once per control cycle into 6 × 9 frames:
+/// `vel = (pos − prev pos) / dt`, `acc = (vel − prev vel) / dt`, with `dt` the simulated time
+/// between the two frames. The first frame of a simulator's life has velocity and acceleration 0
+/// (there is nothing to difference against).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct PoseSensor {
+    prev: Option<SensorPrev>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct SensorPrev {
+    time_s: f64,
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+}
+
+impl PoseSensor {
+    /// A sensor that has seen no frame yet.
+    pub fn new() -> Self {
+        PoseSensor::default()
+    }
+
+    /// The frame for joint angles `q` (motor order) sampled at `time_s` (a clock that only moves
+    /// forward, so `dt > 0`).
+    pub fn frame(&mut self, time_s: f64, q: &[f64; MOTORS]) -> [f64; LEGS * FRAME_COLS] {
+        let mut vel = [0.0; MOTORS];
+        let mut acc = [0.0; MOTORS];
+        if let Some(p) = &self.prev {
+            let dt = time_s - p.time_s;
+            if dt > 0.0 {
+                for i in 0..MOTORS {
+                    vel[i] = (q[i] - p.pos[i]) / dt;
+                    acc[i] = (vel[i] - p.vel[i]) / dt;
+                }
+            }
+        }
+        let mut frame = [0.0; LEGS * FRAME_COLS];
+        for i in 0..MOTORS {
+            // Motor i = leg i / 3, joint i % 3; the joint's three values are adjacent.
+            let base = (i / 3) * FRAME_COLS + (i % 3) * 3;
+            frame[base] = q[i];
+            frame[base + 1] = vel[i];
+            frame[base + 2] = acc[i];
+        }
+        self.prev = Some(SensorPrev {
+            time_s,
+            pos: q.to_vec(),
+            vel: vel.to_vec(),
+        });
+        frame
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scripted sensor: joint i at frame k has angle (k+1)·(i+1)/100 + (k·k)/1000.
+    fn script(k: usize) -> [f64; MOTORS] {
+        std::array::from_fn(|i| (k + 1) as f64 * (i + 1) as f64 / 100.0 + (k * k) as f64 / 1000.0)
+    }
+
+    #[test]
+    fn history_has_the_reference_layout() {
+        let frames = 4;
+        let dt = 3.136;
+        let mut h = PoseHistory::new(frames);
+        assert_eq!((h.rows(), h.cols(), h.frames()), (6, 36, 4));
+        assert!(h.as_slice().iter().all(|&v| v == 0.0));
+        let mut sensor = PoseSensor::new();
+        for k in 0..3 {
+            let f = sensor.frame(k as f64 * dt, &script(k));
+            h.push_frame(&f);
+        }
+        // Independent reference: newest first; frame k = 2 at offset 0, k = 1 at 9, k = 0 at 18,
+        // zeros in the oldest slot.
+        for leg in 0..6 {
+            for (slot, k) in [(0usize, 2usize), (1, 1), (2, 0)] {
+                for j in 0..3 {
+                    let i = 3 * leg + j;
+                    let pos = script(k)[i];
+                    let vel = if k == 0 {
+                        0.0
+                    } else {
+                        (script(k)[i] - script(k - 1)[i]) / dt
+                    };
+                    let prev_vel = if k <= 1 {
+                        0.0
+                    } else {
+                        (script(k - 1)[i] - script(k - 2)[i]) / dt
+                    };
+                    let acc = if k == 0 { 0.0 } else { (vel - prev_vel) / dt };
+                    let col = 9 * slot + 3 * j;
+                    assert!((h.get(leg, col) - pos).abs() < 1e-12);
+                    assert!((h.get(leg, col + 1) - vel).abs() < 1e-12);
+                    assert!((h.get(leg, col + 2) - acc).abs() < 1e-12);
+                    // Row-major slice agrees with get().
+                    assert_eq!(h.as_slice()[leg * 36 + col], h.get(leg, col));
+                }
+            }
+            for c in 27..36 {
+                assert_eq!(h.get(leg, c), 0.0);
+            }
+        }
+        // A fourth and fifth push drop the oldest frame.
+        h.push_frame(&[7.0; 54]);
+        h.push_frame(&[8.0; 54]);
+        assert_eq!(h.get(0, 0), 8.0);
+        assert_eq!(h.get(5, 9), 7.0);
+        assert!((h.get(3, 18) - script(2)[9]).abs() < 1e-12);
+        assert!((h.get(3, 27) - script(1)[9]).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,539 @@
+//! The simulator: one MuJoCo world, the servo and CPG control loop, trials and their fitness.
+
+use std::sync::Once;
+
+use mujoco_rs::mujoco_c::{mjtState, mjtWarning};
+use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel};
+use serde::{Deserialize, Serialize};
+
+use crate::gait::cpg_target;
+use crate::history::{PoseHistory, PoseSensor};
+use crate::model::{self, Layout};
+use crate::trace::TraceRow;
+use crate::{Controller, GAIT_PARAMS, LEGS, MOTORS, SimConfig, SimError, TrialMode};
+
+/// The outcome of one trial (one fitness evaluation).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct TrialResult {
+    /// The fitness: ground-plane distance `sqrt(Δx² + Δy²)` of the body between the start and the
+    /// end of the trial, in metres (0 after a fault).
+    pub distance_m: f64,
+    /// Lowest body (torso centre) height seen at the end of a control step, in metres.
+    pub height_min_m: f64,
+    /// Highest body height seen at the end of a control step, in metres.
+    pub height_max_m: f64,
+    /// Whether the body's up axis had a z-component below [`SimConfig::tip_threshold`] at the end
+    /// of any control step.
+    pub tipped_over: bool,
+    /// How many (motor, step) targets the ±rate limit changed.
+    pub rate_clamps: u64,
+    /// How many (motor, step) targets the joint-limit clamp changed (after the rate limit).
+    pub limit_clamps: u64,
+    /// `Some(reason)` when the trial ended in a fault (blow-up, MuJoCo warning, non-finite
+    /// controller output); the robot was then reset to the keyframe.
+    pub fault: Option<String>,
+}
+
+/// Everything a simulator needs to continue bit-identically: MuJoCo's whole integration state
+/// (`mj_getState(mjSTATE_INTEGRATION)`: time, qpos, qvel, act, warm start, ctrl, applied forces,
+/// …), the pose history and sensor, the motor targets and gait parameters in force, and the
+/// counters.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct SimSnapshot {
+    /// MuJoCo's compile signature of the model the state belongs to.
+    pub model_signature: u64,
+    /// The state vector of `mj_getState` with the full integration spec.
+    pub physics: Vec<f64>,
+    /// The pose history.
+    pub history: PoseHistory,
+    /// The pose sensor (last frame, for finite differences).
+    pub sensor: PoseSensor,
+    /// The motor targets in force (motor order).
+    pub targets: Vec<f64>,
+    /// The gait parameters in force.
+    pub params: Vec<f64>,
+    /// Simulated seconds since the simulator was made (the sensor's clock; never reset).
+    pub clock_s: f64,
+    /// Trials run.
+    pub trials: u64,
+    /// Trials that ended in a fault.
+    pub faults: u64,
+}
+
+/// One MuJoCo world with the hexapod, driven by the paper's control loop.
+///
+/// Each control step (`control_dt_s`, 32 ms):
+/// 1. In a *read* step (the first `read_steps` of every control cycle) the motors hold their last
+///    targets; after the last read step the sensor takes a frame, pushes it into the pose history
+///    and the controller emits new gait parameters.
+/// 2. In a *tracking* step, every motor's target is the CPG value
+///    `offset + amplitude·sin(2πF·t + phase)` at the step's start time `t`, clamped first to the
+///    measured angle ± `rate_limit_deg`, then to the joint limits.
+/// 3. Physics: `substeps` MuJoCo steps; before each, every velocity actuator gets
+///    `ctrl = clamp(P·(target − angle), ±max_velocity)` (Webots' position servo). With
+///    `slices > 1` the target moves from the step's start angle to the new target in equal parts.
+///
+/// A trial is `trial_steps` control steps and always starts a new control cycle. The type is
+/// `Send`; runs in parallel use one simulator each. Same config and same controller outputs give
+/// bit-identical trials.
+pub struct Simulator {
+    cfg: SimConfig,
+    data: MjData<Box<MjModel>>,
+    lay: Layout,
+    substeps: usize,
+    history: PoseHistory,
+    sensor: PoseSensor,
+    targets: [f64; MOTORS],
+    params: [f64; GAIT_PARAMS],
+    limits: [[f64; 2]; MOTORS],
+    clock_s: f64,
+    trials: u64,
+    faults: u64,
+}
+
+/// What a probe sees each tracking step (tests): the angles measured at the step's start and
+/// the commanded targets.
+#[derive(Clone, Debug)]
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) struct Probe {
+    pub measured: [f64; MOTORS],
+    pub commanded: [f64; MOTORS],
+}
+
+static QUIET: Once = Once::new();
+
+/// Drops MuJoCo's warnings and infos (faults are detected from `mjData.warning` and reported in
+/// [`TrialResult::fault`]); they would otherwise go to stderr and `MUJOCO_LOG.TXT`.
+fn quiet_handler(_msg: &MjLogMessage) {}
+
+/// Silences MuJoCo's console and log-file output, once per process. [`Simulator::new`] calls it;
+/// call it yourself before using MuJoCo from several threads by other means.
+pub fn silence_mujoco_log() {
+    QUIET.call_once(|| {
+        // SAFETY: the `Once` makes every other caller of `Simulator::new` wait, and scope-sim
+        // touches MuJoCo only after this point.
+        unsafe { mujoco_rs::prelude::set_log_handler(quiet_handler) };
+    });
+}
+
+const FAULT_WARNINGS: [(mjtWarning, &str); 6] = [
+    (mjtWarning::mjWARN_CONTACTFULL, "contact buffer full"),
+    (mjtWarning::mjWARN_CNSTRFULL, "constraint buffer full"),
+    (mjtWarning::mjWARN_BADQPOS, "bad qpos (NaN or huge)"),
+    (mjtWarning::mjWARN_BADQVEL, "bad qvel (NaN or huge)"),
+    (mjtWarning::mjWARN_BADQACC, "bad qacc (NaN or huge)"),
+    (mjtWarning::mjWARN_BADCTRL, "bad ctrl (NaN or huge)"),
+];
+
+impl Simulator {
+    /// Validates `cfg`, loads the model and places the robot in its keyframe pose.
+    pub fn new(cfg: &SimConfig) -> Result<Self, SimError> {
+        cfg.validate()?;
+        silence_mujoco_log();
+        let (model, lay) = model::load(cfg)?;
+        let data = MjData::try_new(model).map_err(|e| SimError::ModelLoad {
+            path: cfg
+                .model
+                .as_ref()
+                .map_or("built-in assets/mantis.xml".into(), |p| {
+                    p.display().to_string()
+                }),
+            reason: e.to_string(),
+        })?;
+        let limits = std::array::from_fn(|i| cfg.joint_limits_deg.rad(i % 3));
+        let mut sim = Simulator {
+            cfg: cfg.clone(),
+            data,
+            substeps: cfg.substeps(),
+            history: PoseHistory::new(cfg.history_frames),
+            sensor: PoseSensor::new(),
+            targets: lay.key_angles,
+            params: [0.0; GAIT_PARAMS],
+            limits,
+            lay,
+            clock_s: 0.0,
+            trials: 0,
+            faults: 0,
+        };
+        sim.history.clear();
+        sim.reset_to_keyframe(0.0);
+        Ok(sim)
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The pose history (what the controller sees).
+    pub fn history(&self) -> &PoseHistory {
+        &self.history
+    }
+
+    /// Trials that ended in a fault so far.
+    pub fn faults(&self) -> u64 {
+        self.faults
+    }
+
+    /// Trials run so far.
+    pub fn trials(&self) -> u64 {
+        self.trials
+    }
+
+    /// MuJoCo's simulation time in seconds (reset to 0 by every reset-mode trial).
+    pub fn time_s(&self) -> f64 {
+        self.data.time()
+    }
+
+    /// The current joint angles, motor order.
+    pub fn joint_angles(&self) -> [f64; MOTORS] {
+        let q = self.data.qpos();
+        std::array::from_fn(|i| q[self.lay.qpos_adr[i]])
+    }
+
+    /// The body (torso) position and orientation quaternion `(w, x, y, z)` in the world.
+    pub fn body_pose(&self) -> ([f64; 3], [f64; 4]) {
+        let q = &self.data.qpos()[self.lay.root_qpos..self.lay.root_qpos + 7];
+        ([q[0], q[1], q[2]], [q[3], q[4], q[5], q[6]])
+    }
+
+    /// Physics substeps per control step.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// Runs one trial with `ctrl` and returns its fitness and diagnostics.
+    pub fn run_trial(&mut self, ctrl: &mut dyn Controller) -> TrialResult {
+        self.run(ctrl, None, None)
+    }
+
+    /// Like [`Simulator::run_trial`], and appends one [`TraceRow`] per control step to `trace`.
+    /// The physics is the same as without a trace (bit-identical results).
+    pub fn run_trial_traced(
+        &mut self,
+        ctrl: &mut dyn Controller,
+        trace: &mut Vec<TraceRow>,
+    ) -> TrialResult {
+        self.run(ctrl, Some(trace), None)
+    }
+
+    #[cfg(test)]
+    pub(crate) fn run_trial_probed(
+        &mut self,
+        ctrl: &mut dyn Controller,
+        probe: &mut Vec<Probe>,
+    ) -> TrialResult {
+        self.run(ctrl, None, Some(probe))
+    }
+
+    /// Holds the current targets for `steps` control steps, with no controller and no frames
+    /// (for tests and settling). Returns `Some(reason)` on a fault.
+    pub fn hold(&mut self, steps: usize) -> Option<String> {
+        for _ in 0..steps {
+            let start = self.joint_angles();
+            let targets = self.targets;
+            if let Some(f) = self.physics_step(&start, &targets) {
+                self.fault_reset();
+                return Some(f);
+            }
+        }
+        None
+    }
+
+    /// Sets the targets the motors hold until the next tracking step (motor order, radians).
+    pub fn set_targets(&mut self, targets: &[f64; MOTORS]) {
+        self.targets = *targets;
+    }
+
+    fn reset_to_keyframe(&mut self, time_s: f64) {
+        // The model always has keyframe 0 (checked at load).
+        let _ = self.data.reset_keyframe(0);
+        self.data.set_time(time_s);
+        self.targets = self.lay.key_angles;
+        self.data.forward();
+    }
+
+    /// After a fault: back to the keyframe, keeping the simulation clock running in continuous
+    /// mode (the CPG phase and the sensor's dt stay meaningful).
+    fn fault_reset(&mut self) {
+        let t = self.data.time();
+        let t = if t.is_finite() { t } else { 0.0 };
+        self.reset_to_keyframe(t);
+        self.faults += 1;
+    }
+
+    /// One control step of physics: `substeps` MuJoCo steps towards `targets`, sliced from
+    /// `start` when `slices > 1`. Returns a fault reason.
+    fn physics_step(&mut self, start: &[f64; MOTORS], targets: &[f64; MOTORS]) -> Option<String> {
+        let p = self.cfg.servo_p;
+        let vmax = self.cfg.max_velocity_rad_s;
+        let slices = self.cfg.slices;
+        let n = self.substeps;
+        for s in 0..n {
+            // Slice k (1-based) covers substeps [(k-1)·n/slices, k·n/slices).
+            let k = (s * slices) / n + 1;
+            let frac = k as f64 / slices as f64;
+            let q = self.joint_angles();
+            let c = self.data.ctrl_mut();
+            for i in 0..MOTORS {
+                let tgt = if slices == 1 {
+                    targets[i]
+                } else {
+                    start[i] + frac * (targets[i] - start[i])
+                };
+                c[self.lay.actuator_id[i]] = (p * (tgt - q[i])).clamp(-vmax, vmax);
+            }
+            self.data.step();
+            let w = &self.data.ffi().warning;
+            for (kind, what) in FAULT_WARNINGS {
+                if w[kind as usize].number > 0 {
+                    return Some(format!(
+                        "MuJoCo warning: {what} at t = {:.3} s",
+                        self.data.time()
+                    ));
+                }
+            }
+        }
+        self.check_state()
+    }
+
+    /// A blow-up check of the state after a control step.
+    fn check_state(&self) -> Option<String> {
+        let lim = self.cfg.fault_speed_limit;
+        if let Some(i) = self.data.qpos().iter().position(|v| !v.is_finite()) {
+            return Some(format!("non-finite qpos[{i}]"));
+        }
+        if let Some((i, v)) = self
+            .data
+            .qvel()
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.abs() <= lim))
+        {
+            return Some(format!("blow-up: |qvel[{i}]| = {v:.3e} > {lim}"));
+        }
+        let z = self.data.qpos()[self.lay.root_qpos + 2];
+        if !(-1.0..=1000.0).contains(&z) {
+            return Some(format!("blow-up: body height {z:.3e} m"));
+        }
+        None
+    }
+
+    /// The z-component of the body's up axis: `1 − 2(qx² + qy²)` for the unit quaternion.
+    fn up_z(&self) -> f64 {
+        let (_, q) = self.body_pose();
+        let n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) / n2
+    }
+
+    fn run(
+        &mut self,
+        ctrl: &mut dyn Controller,
+        mut trace: Option<&mut Vec<TraceRow>>,
+        mut probe: Option<&mut Vec<Probe>>,
+    ) -> TrialResult {
+        match self.cfg.mode {
+            TrialMode::Reset => self.reset_to_keyframe(0.0),
+            TrialMode::Continuous => self.recentre_if_far(),
+        }
+        let trial = self.trials;
+        self.trials += 1;
+        let (p0, _) = self.body_pose();
+        let mut res = TrialResult {
+            distance_m: 0.0,
+            height_min_m: p0[2],
+            height_max_m: p0[2],
+            tipped_over: self.up_z() < self.cfg.tip_threshold,
+            rate_clamps: 0,
+            limit_clamps: 0,
+            fault: None,
+        };
+        let cycle = self.cfg.cycle_steps();
+        let read = self.cfg.read_steps;
+        let rate = self.cfg.rate_limit_deg.to_radians();
+        let f_hz = self.cfg.frequency_hz;
+        let cdt = self.cfg.control_dt_s;
+        for step in 0..self.cfg.trial_steps {
+            let c = step % cycle;
+            let start = self.joint_angles();
+            if c >= read {
+                let t = self.data.time();
+                let mut tg = [0.0; MOTORS];
+                for i in 0..MOTORS {
+                    let raw = cpg_target(&self.params, i, f_hz, t);
+                    let r = raw.clamp(start[i] - rate, start[i] + rate);
+                    if r != raw {
+                        res.rate_clamps += 1;
+                    }
+                    let [lo, hi] = self.limits[i];
+                    let l = r.clamp(lo, hi);
+                    if l != r {
+                        res.limit_clamps += 1;
+                    }
+                    tg[i] = l;
+                }
+                self.targets = tg;
+                if let Some(p) = probe.as_deref_mut() {
+                    p.push(Probe {
+                        measured: start,
+                        commanded: tg,
+                    });
+                }
+            }
+            let targets = self.targets;
+            let fault = self.physics_step(&start, &targets);
+            self.clock_s += cdt;
+            if let Some(f) = fault {
+                return self.end_with_fault(res, f);
+            }
+            if c == read - 1 {
+                let q = self.joint_angles();
+                let frame = self.sensor.frame(self.clock_s, &q);
+                self.history.push_frame(&frame);
+                ctrl.gait_params(&self.history, &mut self.params);
+                if let Some(k) = self.params.iter().position(|v| !v.is_finite()) {
+                    let f = format!("controller output p{k} = {} is not finite", self.params[k]);
+                    self.params = [0.0; GAIT_PARAMS];
+                    return self.end_with_fault(res, f);
+                }
+            }
+            let (pos, _) = self.body_pose();
+            res.height_min_m = res.height_min_m.min(pos[2]);
+            res.height_max_m = res.height_max_m.max(pos[2]);
+            if self.up_z() < self.cfg.tip_threshold {
+                res.tipped_over = true;
+            }
+            let dist = ((pos[0] - p0[0]).powi(2) + (pos[1] - p0[1]).powi(2)).sqrt();
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.push(self.trace_row(trial, step, dist));
+            }
+            res.distance_m = dist;
+        }
+        res
+    }
+
+    fn end_with_fault(&mut self, mut res: TrialResult, reason: String) -> TrialResult {
+        self.fault_reset();
+        res.distance_m = 0.0;
+        res.fault = Some(reason);
+        res
+    }
+
+    fn recentre_if_far(&mut self) {
+        let a = self.lay.root_qpos;
+        let (x, y) = (self.data.qpos()[a], self.data.qpos()[a + 1]);
+        if (x * x + y * y).sqrt() > self.cfg.recentre_distance_m {
+            let q = self.data.qpos_mut();
+            q[a] = 0.0;
+            q[a + 1] = 0.0;
+            self.data.forward();
+        }
+    }
+
+    fn trace_row(&mut self, trial: u64, step: usize, distance_m: f64) -> TraceRow {
+        // mj_step leaves the kinematics of the state before its last integration; recompute them
+        // for the current state (this touches no state, so a traced run stays bit-identical).
+        self.data.kinematics();
+        let (pos, quat) = self.body_pose();
+        let anchors = self.data.xanchor();
+        let geoms = self.data.geom_xpos();
+        let mut points = [[0.0; 3]; LEGS * 4];
+        for leg in 0..LEGS {
+            for j in 0..3 {
+                points[4 * leg + j] = anchors[self.lay.joint_id[3 * leg + j]];
+            }
+            points[4 * leg + 3] = geoms[self.lay.foot_geom[leg]];
+        }
+        let mut contact = [false; LEGS];
+        for con in self.data.contact() {
+            for (leg, &g) in self.lay.foot_geom.iter().enumerate() {
+                if con.geom[0] as usize == g || con.geom[1] as usize == g {
+                    contact[leg] = true;
+                }
+            }
+        }
+        TraceRow {
+            trial,
+            step,
+            t_s: self.data.time(),
+            body_pos: pos,
+            body_quat: quat,
+            q: self.joint_angles(),
+            points,
+            contact,
+            distance_m,
+            params: self.params,
+        }
+    }
+
+    /// The whole state, for checkpoints.
+    pub fn snapshot(&self) -> SimSnapshot {
+        let spec = mjtState::mjSTATE_INTEGRATION as u32;
+        SimSnapshot {
+            model_signature: self.data.model().signature(),
+            physics: self.data.state(spec).to_vec(),
+            history: self.history.clone(),
+            sensor: self.sensor.clone(),
+            targets: self.targets.to_vec(),
+            params: self.params.to_vec(),
+            clock_s: self.clock_s,
+            trials: self.trials,
+            faults: self.faults,
+        }
+    }
+
+    /// Restores a [`SimSnapshot`] of a simulator with the same model and configuration; the run
+    /// then continues bit-identically.
+    pub fn restore(&mut self, s: &SimSnapshot) -> Result<(), SimError> {
+        let spec = mjtState::mjSTATE_INTEGRATION as u32;
+        if s.model_signature != self.data.model().signature() {
+            return Err(SimError::Snapshot(
+                "it belongs to another robot model".into(),
+            ));
+        }
+        let need = self.data.model().state_size(spec);
+        if s.physics.len() != need {
+            return Err(SimError::Snapshot(format!(
+                "physics state has {} values, the model needs {need}",
+                s.physics.len()
+            )));
+        }
+        if s.history.frames() != self.history.frames() {
+            return Err(SimError::Snapshot(format!(
+                "pose history has {} frames, sim.history_frames = {}",
+                s.history.frames(),
+                self.history.frames()
+            )));
+        }
+        let targets: [f64; MOTORS] = s.targets.as_slice().try_into().map_err(|_| {
+            SimError::Snapshot(format!(
+                "{} motor targets, expected {MOTORS}",
+                s.targets.len()
+            ))
+        })?;
+        let params: [f64; GAIT_PARAMS] = s.params.as_slice().try_into().map_err(|_| {
+            SimError::Snapshot(format!(
+                "{} gait parameters, expected {GAIT_PARAMS}",
+                s.params.len()
+            ))
+        })?;
+        self.data
+            .set_state(&s.physics, spec)
+            .map_err(|e| SimError::Snapshot(e.to_string()))?;
+        // SAFETY: plain integers in mjData's warning statistics; they only feed fault detection.
+        unsafe {
+            for w in self.data.ffi_mut().warning.iter_mut() {
+                w.number = 0;
+                w.lastinfo = 0;
+            }
+        }
+        self.history = s.history.clone();
+        self.sensor = s.sensor.clone();
+        self.targets = targets;
+        self.params = params;
+        self.clock_s = s.clock_s;
+        self.trials = s.trials;
+        self.faults = s.faults;
+        Ok(())
+    }
+}
