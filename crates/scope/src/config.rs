@@ -1,1 +1,378 @@
-//! placeholder (work in progress).
+//! One TOML schema for a whole experiment: the run, the GA, the policy, the compression and the
+//! simulation.
+//!
+//! Resolution order, each layer overriding the one before: the built-in defaults (the paper's
+//! protocol, mirrored by `presets/paper.toml`) → a preset (`--preset NAME`) or a file
+//! (`--config FILE`) → command-line flags. Every table has `deny_unknown_fields`, and
+//! [`Config::validate`] names the field, its value and what is allowed.
+
+use std::fmt;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+pub use scope_dct::{Order, Selection};
+pub use scope_evo::GaConfig;
+pub use scope_sim::{SimConfig, TrialMode};
+
+/// The presets compiled into the binary, so `--preset NAME` works from any directory.
+pub const PRESETS: [(&str, &str); 2] = [
+    ("paper", include_str!("../../../presets/paper.toml")),
+    ("quick", include_str!("../../../presets/quick.toml")),
+];
+
+/// An invalid configuration: which field, which value, what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// A field holds a value outside its allowed range.
+    #[error("{field} = {value}: {allowed}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `run.generations`.
+        field: String,
+        /// The offending value, as written.
+        value: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+    /// The TOML text could not be read as a config (syntax, unknown field, wrong type).
+    #[error("{source_name}: {message}")]
+    Parse {
+        /// The file or preset the text came from.
+        source_name: String,
+        /// The parser's message, folded onto one line, with the line number when known.
+        message: String,
+    },
+    /// A preset name that is not compiled in.
+    #[error("unknown preset `{0}`: allowed are paper, quick (or pass a file with --config)")]
+    UnknownPreset(String),
+    /// The config file could not be read.
+    #[error("cannot read config {path}: {source}")]
+    Io {
+        /// The path given.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A lower crate rejected its part of the config.
+    #[error("{0}")]
+    Section(String),
+}
+
+/// Which inputs the policy sees.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The SCOPE method: the low-frequency 2D DCT-II block of the pose history.
+    #[default]
+    Scope,
+    /// The baseline: the raw pose history, vec(X), 2700 values.
+    Raw,
+}
+
+impl Method {
+    /// Every method, in the order reports list them.
+    pub const ALL: [Method; 2] = [Method::Scope, Method::Raw];
+
+    /// The lower-case name used in configs, folders and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Scope => "scope",
+            Method::Raw => "raw",
+        }
+    }
+
+    /// Parses a method name (`scope` or `raw`).
+    pub fn parse(s: &str) -> Result<Method, ConfigError> {
+        match s.trim() {
+            "scope" => Ok(Method::Scope),
+            "raw" => Ok(Method::Raw),
+            other => Err(ConfigError::Invalid {
+                field: "method".into(),
+                value: other.into(),
+                allowed: "allowed are scope, raw".into(),
+            }),
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How the raw baseline's 2700 policy outputs become the 54 gait parameters. The paper does not
+/// say; these are the three plausible readings (reference sheet §3).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum RawReduction {
+    /// The first 54 outputs, `y[0..54]`: what the authors' release reads (default, because it
+    /// is the only reading we can check against released code). With row-major flattening those
+    /// are the newest six frames of leg RP, so the other 5292 genes are inert.
+    #[default]
+    First54,
+    /// gait[9·leg + j] = (1/F) Σ_f y[450·leg + 9·f + j]: the mean over the F frames of each
+    /// (leg, column) entry.
+    Mean,
+    /// gait[9·leg + j] = Σ_f y[450·leg + 9·f + j]: the sum over the frames.
+    Sum,
+}
+
+/// The run itself: which method, which seed, how long, how often to checkpoint.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Which inputs the policy sees.
+    pub method: Method,
+    /// Seed of every random draw of the run (the GA's streams derive from it).
+    pub seed: u64,
+    /// Generations after the initial population; each evaluates two children.
+    pub generations: u64,
+    /// Write a checkpoint every this many generations (and on SIGINT / SIGTERM / SIGUSR1).
+    pub checkpoint_every: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            method: Method::Scope,
+            seed: 1,
+            generations: 5000,
+            checkpoint_every: 50,
+        }
+    }
+}
+
+/// The element-wise linear policy y = w ⊙ c + b.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct PolicyConfig {
+    /// How the raw baseline's 2700 outputs become 54 gait parameters.
+    pub raw_reduction: RawReduction,
+}
+
+/// The compression of the SCOPE method: which DCT coefficients the policy sees.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CompressionConfig {
+    /// Rows (leg frequencies) of the kept block, 1..=6.
+    pub k1: usize,
+    /// Columns (temporal frequencies) of the kept block, 1..=9·history_frames.
+    pub k2: usize,
+    /// Block (default), top-K by magnitude, or percentile sparsification.
+    pub selection: Selection,
+    /// Flattening of the kept block: `row` (the authors' release; default) or `col` (the
+    /// paper's text).
+    pub order: Order,
+}
+
+impl Default for CompressionConfig {
+    fn default() -> Self {
+        CompressionConfig {
+            k1: 6,
+            k2: 9,
+            selection: Selection::default(),
+            order: Order::default(),
+        }
+    }
+}
+
+/// A whole experiment.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Method, seed, length, checkpoints.
+    pub run: RunConfig,
+    /// The steady-state GA.
+    pub ga: GaConfig,
+    /// The linear policy.
+    pub policy: PolicyConfig,
+    /// The DCT compression (SCOPE method only).
+    pub compression: CompressionConfig,
+    /// The simulated robot, control loop and trials.
+    pub sim: SimConfig,
+}
+
+impl Config {
+    /// Parses a TOML text; `source_name` names it in errors. Does not validate.
+    pub fn from_toml(text: &str, source_name: &str) -> Result<Config, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Parse {
+            source_name: source_name.to_string(),
+            message: one_line_toml_error(text, &e),
+        })
+    }
+
+    /// A compiled-in preset by name (`paper`, `quick`).
+    pub fn preset(name: &str) -> Result<Config, ConfigError> {
+        let (_, text) = PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| ConfigError::UnknownPreset(name.to_string()))?;
+        Config::from_toml(text, &format!("preset {name}"))
+    }
+
+    /// Reads a config file.
+    pub fn from_file(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Config::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The resolved config as TOML (what `scope config show` prints and runs record).
+    pub fn to_toml(&self) -> String {
+        // Serialising plain data structs to TOML cannot fail; fall back to Debug rather than
+        // panic if a future field type ever makes it.
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise config: {e}\n"))
+    }
+
+    /// `sha256:<hex>` of [`Config::to_toml`]: identifies a config across checkpoints and
+    /// machines.
+    pub fn hash(&self) -> String {
+        let digest = Sha256::digest(self.to_toml().as_bytes());
+        let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+        format!("sha256:{hex}")
+    }
+
+    /// Genes per chromosome for the configured method (2 × the number of policy inputs, or the
+    /// SCOPE tail rule of [`crate::policy`]).
+    pub fn genome_len(&self) -> Result<usize, ConfigError> {
+        crate::policy::genome_len(self)
+    }
+
+    /// Checks every section; the first problem found is returned, naming field, value and the
+    /// allowed range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let invalid = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        };
+        if self.run.generations == 0 {
+            return Err(invalid("run.generations", "0".into(), "must be at least 1"));
+        }
+        if self.run.checkpoint_every == 0 {
+            return Err(invalid(
+                "run.checkpoint_every",
+                "0".into(),
+                "must be at least 1",
+            ));
+        }
+        self.ga
+            .validate()
+            .map_err(|e| ConfigError::Section(format!("{e}")))?;
+        self.sim
+            .validate()
+            .map_err(|e| ConfigError::Section(format!("{e}")))?;
+        let frames = self.sim.history_frames;
+        let m = scope_sim::FRAME_COLS * frames;
+        let c = &self.compression;
+        if c.k1 == 0 || c.k1 > scope_sim::LEGS {
+            return Err(invalid(
+                "compression.k1",
+                c.k1.to_string(),
+                &format!("must be between 1 and {} (the legs)", scope_sim::LEGS),
+            ));
+        }
+        if c.k2 == 0 || c.k2 > m {
+            return Err(invalid(
+                "compression.k2",
+                c.k2.to_string(),
+                &format!(
+                    "must be between 1 and {m} (9 values x sim.history_frames = {frames} frames)"
+                ),
+            ));
+        }
+        // The compression crate checks the selection parameters (k of top-K, q of percentile).
+        scope_dct::Compressor::new(scope_sim::LEGS, m, c.k1, c.k2, c.selection, c.order)
+            .map_err(|e| ConfigError::Section(format!("compression: {e}")))?;
+        self.genome_len()?;
+        Ok(())
+    }
+}
+
+/// Folds a TOML parse error onto one line: `line L: message`.
+fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    match e.span() {
+        Some(span) => {
+            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: {msg}")
+        }
+        None => msg,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_preset_equals_the_defaults() {
+        // presets/paper.toml mirrors the defaults: one place of truth, checked.
+        assert_eq!(Config::preset("paper").unwrap(), Config::default());
+    }
+
+    #[test]
+    fn presets_validate() {
+        for (name, _) in PRESETS {
+            Config::preset(name).unwrap().validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn resolved_config_round_trips_through_toml() {
+        let c = Config::preset("quick").unwrap();
+        let back = Config::from_toml(&c.to_toml(), "round trip").unwrap();
+        assert_eq!(back, c);
+        assert_eq!(back.hash(), c.hash());
+    }
+
+    #[test]
+    fn hash_changes_with_any_field() {
+        let a = Config::default();
+        let mut b = a.clone();
+        b.ga.mutation_rate = 0.004;
+        assert_ne!(a.hash(), b.hash());
+    }
+
+    #[test]
+    fn unknown_field_is_named_with_its_line() {
+        let err = Config::from_toml("[ga]\npopulation = 10\nfoo = 1\n", "x.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("x.toml: line 3"), "{msg}");
+        assert!(msg.contains("foo"), "{msg}");
+        assert!(!msg.contains('\n'), "{msg}");
+    }
+
+    #[test]
+    fn bad_values_name_field_value_and_range() {
+        let mut c = Config::default();
+        c.compression.k2 = 451;
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains("compression.k2 = 451"), "{msg}");
+        assert!(msg.contains("450"), "{msg}");
+
+        let mut c = Config::default();
+        c.compression.k1 = 7;
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains("compression.k1 = 7"), "{msg}");
+
+        let mut c = Config::default();
+        c.run.generations = 0;
+        assert!(c.validate().unwrap_err().to_string().contains("run.generations"));
+
+        let mut c = Config::default();
+        c.ga.tournament = c.ga.population + 1;
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains("tournament"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_preset_lists_the_allowed_ones() {
+        let msg = Config::preset("nope").unwrap_err().to_string();
+        assert!(msg.contains("paper") && msg.contains("quick"), "{msg}");
+    }
+}

@@ -1,10 +1,158 @@
-//! `scope compare` (not implemented yet).
+//! `scope compare`: N runs per method, J at a time, resumable, then the report.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use scope::compare::{self, CompareObserver, CompareSpec, RunId};
+use scope::config::Method;
+use scope::evolve::{BatchInfo, Outcome};
+
+use super::ConfigArgs;
 
 /// Arguments of `scope compare`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Methods to compare, comma-separated.
+    #[arg(long, default_value = "scope,raw", value_delimiter = ',')]
+    pub methods: Vec<String>,
+    /// Independent runs per method.
+    #[arg(long, default_value_t = 4)]
+    pub runs: usize,
+    /// Runs at a time (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// The compare folder: DIR/<method>/run-<i>/.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Do not write the report at the end.
+    #[arg(long)]
+    pub no_report: bool,
+}
+
+struct Bars {
+    bar: ProgressBar,
+    done_evals: AtomicU64,
+    started: std::time::Instant,
+    new_evals: AtomicU64,
+    runs_ended: std::sync::atomic::AtomicUsize,
+    runs_total: usize,
+}
+
+impl CompareObserver for Bars {
+    fn on_batch(&self, _run: &RunId, info: &BatchInfo) {
+        let d = self
+            .done_evals
+            .fetch_add(info.batch_evaluations, Ordering::Relaxed)
+            + info.batch_evaluations;
+        let n = self
+            .new_evals
+            .fetch_add(info.batch_evaluations, Ordering::Relaxed)
+            + info.batch_evaluations;
+        self.bar.set_position(d);
+        let rate = n as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_message(format!("{rate:.0} evals/s"));
+    }
+
+    fn on_run_end(&self, run: &RunId, result: &Result<Outcome, String>) {
+        let line = match result {
+            Ok(Outcome::Finished(s)) => format!(
+                "{} run {} (seed {}): final mean {:.3} m, best {:.3} m, {:.0} evals/s",
+                run.method, run.index, run.seed, s.final_mean, s.best_so_far, s.timing.evals_per_s
+            ),
+            Ok(Outcome::AlreadyFinished(s)) => {
+                self.bar.inc(s.evaluations);
+                self.done_evals.fetch_add(s.evaluations, Ordering::Relaxed);
+                format!(
+                    "{} run {} (seed {}): already finished, skipped",
+                    run.method, run.index, run.seed
+                )
+            }
+            Err(e) => format!("{} run {} (seed {}): FAILED: {e}", run.method, run.index, run.seed),
+        };
+        let ended = self.runs_ended.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar.set_prefix(format!("runs {ended}/{}", self.runs_total));
+        self.bar.println(line);
+    }
+}
 
 /// Runs `scope compare`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`scope compare` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let config = args.config.resolve()?;
+    let methods = args
+        .methods
+        .iter()
+        .map(|m| Method::parse(m))
+        .collect::<Result<Vec<_>, _>>()
+        .context("--methods")?;
+    if args.runs == 0 {
+        anyhow::bail!("--runs = 0: must be at least 1");
+    }
+    let jobs = match args.jobs {
+        Some(0) => anyhow::bail!("--jobs = 0: must be at least 1"),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let spec = CompareSpec {
+        methods,
+        runs: args.runs,
+        seed_base: config.run.seed,
+        config,
+    };
+    let total = spec.evaluations_per_run() * (spec.runs * spec.methods.len()) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {percent}% evals {pos}/{len} {msg} ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let bars = Bars {
+        bar,
+        done_evals: AtomicU64::new(0),
+        started: std::time::Instant::now(),
+        new_evals: AtomicU64::new(0),
+        runs_ended: Default::default(),
+        runs_total: spec.runs * spec.methods.len(),
+    };
+    eprintln!(
+        "compare: {} x {} runs of {} generations, {jobs} at a time -> {}",
+        spec.methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(","),
+        spec.runs,
+        spec.config.run.generations,
+        args.out.display()
+    );
+    let stop = super::stop_flag()?;
+    let started = std::time::Instant::now();
+    let outcome = compare::compare(&spec, &args.out, jobs, stop.clone(), &bars)?;
+    bars.bar.finish_and_clear();
+    eprintln!(
+        "compare: {} finished, {} failed, {} stopped in {:.1} s",
+        outcome.finished.len(),
+        outcome.failed.len(),
+        outcome.stopped.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if !outcome.stopped.is_empty() {
+        let sig = stop.load(Ordering::SeqCst);
+        return Err(anyhow::Error::new(scope::Interrupted {
+            signal: scope::evolve::signal_name(sig),
+            checkpoint: args.out.display().to_string(),
+        }));
+    }
+    if !outcome.failed.is_empty() {
+        anyhow::bail!(
+            "{} of {} runs failed (first: {}: {})",
+            outcome.failed.len(),
+            spec.runs * spec.methods.len(),
+            outcome.failed[0].0.dir.display(),
+            outcome.failed[0].1
+        );
+    }
+    if !args.no_report {
+        eprintln!("compare: report -> {}", args.out.join("report.md").display());
+    }
+    Ok(())
 }

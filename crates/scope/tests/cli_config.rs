@@ -1,0 +1,123 @@
+//! The CLI's config handling: presets, overrides, and one-line errors for bad configs.
+
+use std::process::Command;
+
+fn scope(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_scope"))
+        .args(args)
+        .output()
+        .expect("run scope");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs `scope evolve` on a config text and returns (exit code, stderr).
+fn evolve_with(config: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, config).unwrap();
+    let out = dir.path().join("run");
+    let (code, _, err) = scope(&[
+        "evolve",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // Nothing is written for a config that is rejected.
+    assert!(!out.join("evaluations.csv").exists());
+    (code, err)
+}
+
+fn assert_one_line_error(code: i32, err: &str, needles: &[&str]) {
+    assert_ne!(code, 0, "expected failure, stderr: {err}");
+    assert_ne!(code, 101, "panicked: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` missing from: {err}");
+    }
+}
+
+#[test]
+fn config_show_prints_the_resolved_preset_with_overrides() {
+    let (code, out, err) = scope(&["config", "show", "--preset", "paper"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("generations = 5000"), "{out}");
+    assert!(out.contains("population = 100"), "{out}");
+    let (code, out, _) = scope(&[
+        "config", "show", "--preset", "quick", "--generations", "7", "--mode", "reset",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("generations = 7"), "{out}");
+    assert!(out.contains("mode = \"reset\""), "{out}");
+}
+
+#[test]
+fn unknown_field_is_a_one_line_error() {
+    let (code, err) = evolve_with("[ga]\npopulaton = 10\n");
+    assert_one_line_error(code, &err, &["populaton", "line 2"]);
+}
+
+#[test]
+fn negative_population_is_a_one_line_error() {
+    let (code, err) = evolve_with("[ga]\npopulation = -5\n");
+    assert_one_line_error(code, &err, &["-5"]);
+}
+
+#[test]
+fn tournament_larger_than_population_is_a_one_line_error() {
+    let (code, err) = evolve_with("[ga]\npopulation = 10\ntournament = 20\n");
+    assert_one_line_error(code, &err, &["tournament", "20"]);
+}
+
+#[test]
+fn block_larger_than_the_input_is_a_one_line_error() {
+    let (code, err) = evolve_with("[compression]\nk1 = 6\nk2 = 451\n");
+    assert_one_line_error(code, &err, &["compression.k2", "451", "450"]);
+}
+
+#[test]
+fn mutation_rate_outside_unit_interval_is_a_one_line_error() {
+    let (code, err) = evolve_with("[ga]\nmutation_rate = 1.5\n");
+    assert_one_line_error(code, &err, &["mutation_rate", "1.5"]);
+}
+
+#[test]
+fn unknown_preset_and_method_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let (code, _, err) = scope(&[
+        "evolve",
+        "--preset",
+        "nope",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(code, &err, &["nope", "paper", "quick"]);
+    let (code, _, err) = scope(&[
+        "evolve",
+        "--preset",
+        "quick",
+        "--method",
+        "dct",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_one_line_error(code, &err, &["dct", "scope, raw"]);
+}
+
+#[test]
+fn missing_config_file_is_a_one_line_error() {
+    let (code, _, err) = scope(&[
+        "evolve",
+        "--config",
+        "/nonexistent/c.toml",
+        "--out",
+        "/tmp/never",
+    ]);
+    assert_one_line_error(code, &err, &["/nonexistent/c.toml"]);
+}
