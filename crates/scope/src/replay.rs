@@ -14,7 +14,7 @@
 //!
 //! ## Embedded data (schema `scope-replay-1`, [`ReplayData`])
 //! Per frame, in flat arrays: `step`, `t_s` (rounded to 0.1 ms), `body` (x, y, z; 1 mm), `quat`
-//! (w, x, y, z; 1e-4), `points` (6 legs × 4 points × xyz, legs in [`LEG_NAMES`] order; 1 mm),
+//! (w, x, y, z; 1e-4), `points` (6 legs × 4 points × xyz, legs in `scope_sim::LEG_NAMES` order; 1 mm),
 //! `contact` (bit `l` set when leg `l`'s foot touches the ground) and `distance_m` (exact). The
 //! 54 gait parameters are stored only when they change (`params`, rounded to 1e-4 rad). `trials`
 //! lists each trial's frame span and its final distance, which is the simulator's fitness for that
@@ -23,19 +23,9 @@
 
 use serde::{Deserialize, Serialize};
 
-// TODO(replay): replace with `scope_sim::TraceRow` when scope-sim's trace lands.
-pub use standin::TraceRow;
+use scope_sim::{Controller, LEG_NAMES, MOTOR_NAMES, SimConfig, Simulator, TraceRow, TrialResult};
 
-/// The leg order of the trace and the pose history: right rear, middle, front; left rear,
-/// middle, front.
-pub const LEG_NAMES: [&str; 6] = ["RP", "RM", "RA", "LP", "LM", "LA"];
-
-/// The motor order of the gait parameters (motor `i` reads phase, amplitude, offset from
-/// `p[3i]`, `p[3i+1]`, `p[3i+2]`): coxa, femur, tibia of each leg in [`LEG_NAMES`] order.
-pub const MOTOR_NAMES: [&str; 18] = [
-    "RPC", "RPF", "RPT", "RMC", "RMF", "RMT", "RAC", "RAF", "RAT", "LPC", "LPF", "LPT", "LMC",
-    "LMF", "LMT", "LAC", "LAF", "LAT",
-];
+use crate::evolve::BestGenome;
 
 /// The body box drawn by the page: length (x), width (y), height (z), in metres.
 pub const BODY_SIZE_M: [f64; 3] = [2.4, 1.0, 0.25];
@@ -50,13 +40,29 @@ const TEMPLATE: &str = include_str!("../web/replay.html");
 const STYLE: &str = include_str!("../web/replay.css");
 const SCRIPT: &str = include_str!("../web/replay.js");
 
-/// What the page shows besides the trace: a title and where the gait came from.
+/// Most trials one page may hold (about 0.25 MB each).
+pub const MAX_TRIALS: usize = 200;
+
+/// What the page shows besides the trace: a title, where the gait came from, and (when known)
+/// the simulator's result of each trial.
 #[derive(Debug, Clone, Default)]
 pub struct ReplayMeta {
     /// Page title, e.g. "scope replay: tripod gait".
     pub title: String,
-    /// One line naming the source, e.g. "--gait tripod, preset paper, 1 trial".
+    /// One line naming the source, e.g. "--gait tripod, default config".
     pub source: String,
+    /// The simulator's result of each trial of the trace, in order, or empty if unknown (a
+    /// trace read from a file). A trial that ended in a fault scores 0 and the page says so.
+    pub results: Vec<TrialResult>,
+}
+
+/// A run recorded for the page: the trace and the simulator's result of each trial.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// One row per control step of every trial.
+    pub trace: Vec<TraceRow>,
+    /// One result per trial; `results[k].distance_m` is trial `k`'s fitness.
+    pub results: Vec<TrialResult>,
 }
 
 /// Why a trace cannot be replayed.
@@ -73,10 +79,19 @@ pub enum ReplayError {
         /// The row's trial.
         trial: u64,
         /// The row's step.
-        step: u64,
+        step: usize,
         /// The column, named as in the trace CSV header.
         field: String,
     },
+    /// The number of trials asked for is out of range.
+    #[error("--trials = {0}: allowed 1..={MAX_TRIALS}")]
+    Trials(usize),
+    /// The simulator could not be built.
+    #[error("simulator: {0}")]
+    Sim(#[from] scope_sim::SimError),
+    /// The genome could not be turned into a policy.
+    #[error("genome: {0}")]
+    Genome(String),
     /// The embedded data could not be serialised (not expected for finite values).
     #[error("cannot serialise the replay data: {0}")]
     Json(#[from] serde_json::Error),
@@ -91,8 +106,11 @@ pub struct TrialSpan {
     pub start: usize,
     /// One past the last frame of the trial.
     pub end: usize,
-    /// The trial's fitness: the `distance_m` of its last row, unrounded.
+    /// The trial's fitness: the simulator's `TrialResult::distance_m` when known, else the
+    /// `distance_m` of its last row (the same number unless the trial faulted), unrounded.
     pub distance_m: f64,
+    /// Why the trial ended early, if it ended in a fault (its fitness is then 0).
+    pub fault: Option<String>,
 }
 
 /// The gait parameters in force from frame `frame` until the next [`ParamSet`].
@@ -113,9 +131,9 @@ pub struct ReplayData {
     pub title: String,
     /// Where the gait came from.
     pub source: String,
-    /// [`LEG_NAMES`].
+    /// `scope_sim::LEG_NAMES`.
     pub legs: Vec<String>,
-    /// [`MOTOR_NAMES`].
+    /// `scope_sim::MOTOR_NAMES`.
     pub motors: Vec<String>,
     /// [`BODY_SIZE_M`].
     pub body_size_m: [f64; 3],
@@ -124,7 +142,7 @@ pub struct ReplayData {
     /// The trials, in trace order; their spans cover all frames.
     pub trials: Vec<TrialSpan>,
     /// Step of each frame.
-    pub step: Vec<u64>,
+    pub step: Vec<usize>,
     /// Time of each frame, s.
     pub t_s: Vec<f64>,
     /// Body position, 3 per frame, m.
@@ -133,7 +151,7 @@ pub struct ReplayData {
     pub quat: Vec<f64>,
     /// Hip, knee, ankle, foot of each leg, 72 per frame, m.
     pub points: Vec<f64>,
-    /// Contact bit mask per frame (bit `l` = leg `l` in [`LEG_NAMES`] order).
+    /// Contact bit mask per frame (bit `l` = leg `l` in `scope_sim::LEG_NAMES` order).
     pub contact: Vec<u8>,
     /// Ground-plane distance from the trial's start, per frame, m (unrounded).
     pub distance_m: Vec<f64>,
@@ -192,6 +210,7 @@ pub fn replay_data(trace: &[TraceRow], meta: &ReplayMeta) -> Result<ReplayData, 
                 start: i,
                 end: i,
                 distance_m: row.distance_m,
+                fault: None,
             });
         }
         if let Some(t) = d.trials.last_mut() {
@@ -204,11 +223,9 @@ pub fn replay_data(trace: &[TraceRow], meta: &ReplayMeta) -> Result<ReplayData, 
             .extend(row.body_pos.iter().map(|&x| round_to(x, POSITION_DECIMALS)));
         d.quat
             .extend(row.body_quat.iter().map(|&x| round_to(x, QUAT_DECIMALS)));
-        for leg in &row.points {
-            for p in leg {
-                d.points
-                    .extend(p.iter().map(|&x| round_to(x, POSITION_DECIMALS)));
-            }
+        for p in &row.points {
+            d.points
+                .extend(p.iter().map(|&x| round_to(x, POSITION_DECIMALS)));
         }
         let mask = row
             .contact
@@ -226,7 +243,50 @@ pub fn replay_data(trace: &[TraceRow], meta: &ReplayMeta) -> Result<ReplayData, 
             d.params.push(ParamSet { frame: i, p });
         }
     }
+    for (span, res) in d.trials.iter_mut().zip(&meta.results) {
+        span.distance_m = res.distance_m;
+        span.fault = res.fault.clone();
+    }
     Ok(d)
+}
+
+/// Runs `trials` trials of `ctrl` on a fresh simulator built from `sim`, recording the trace.
+pub fn record(
+    sim: &SimConfig,
+    ctrl: &mut dyn Controller,
+    trials: usize,
+) -> Result<Recording, ReplayError> {
+    if !(1..=MAX_TRIALS).contains(&trials) {
+        return Err(ReplayError::Trials(trials));
+    }
+    let mut simulator = Simulator::new(sim)?;
+    let mut trace = Vec::with_capacity(trials * sim.trial_steps);
+    let results = (0..trials)
+        .map(|_| simulator.run_trial_traced(ctrl, &mut trace))
+        .collect();
+    Ok(Recording { trace, results })
+}
+
+/// The replay page of a `best.json` genome: `trials` trials of its policy on a fresh simulator
+/// with the run's config (for `scope report`'s `DIR/<method>/best-replay.html`).
+///
+/// In continuous mode the run evaluated the genome on a robot left by its predecessors, so the
+/// replayed distances generally differ from `best.fitness`; the page states both.
+pub fn render_best(best: &BestGenome, trials: usize) -> Result<String, ReplayError> {
+    let mut policy = best
+        .policy()
+        .map_err(|e| ReplayError::Genome(e.to_string()))?;
+    let rec = record(&best.config.sim, &mut policy, trials)?;
+    let meta = ReplayMeta {
+        title: format!("scope replay: best {} genome", best.method),
+        source: format!(
+            "best.json: method {}, seed {}, generation {}, fitness during the run {:.3} m; \
+             replayed on a fresh robot",
+            best.method, best.config.run.seed, best.generation, best.fitness
+        ),
+        results: rec.results,
+    };
+    render_html(&rec.trace, &meta)
 }
 
 /// Renders the self-contained replay page of a trace (see the module docs).
@@ -309,17 +369,12 @@ fn check_finite(trace: &[TraceRow]) -> Result<(), ReplayError> {
                 return Err(bad(format!("body_q{}", ["w", "x", "y", "z"][k])));
             }
         }
-        for (l, leg) in row.points.iter().enumerate() {
-            for (p, pt) in leg.iter().enumerate() {
-                for (a, x) in pt.iter().enumerate() {
-                    if !x.is_finite() {
-                        let part = ["hip", "knee", "ankle", "foot"][p];
-                        return Err(bad(format!(
-                            "{}_{part}_{}",
-                            LEG_NAMES[l],
-                            ["x", "y", "z"][a]
-                        )));
-                    }
+        for (k, pt) in row.points.iter().enumerate() {
+            for (a, x) in pt.iter().enumerate() {
+                if !x.is_finite() {
+                    let part = ["hip", "knee", "ankle", "foot"][k % 4];
+                    let axis = ["x", "y", "z"][a];
+                    return Err(bad(format!("{}_{part}_{axis}", LEG_NAMES[k / 4])));
                 }
             }
         }
@@ -328,34 +383,6 @@ fn check_finite(trace: &[TraceRow]) -> Result<(), ReplayError> {
         }
     }
     Ok(())
-}
-
-mod standin {
-    //! Stand-in for `scope_sim::TraceRow` (same columns as docs/design.md "Trace").
-    /// One control step of a recorded trial.
-    #[derive(Debug, Clone, PartialEq)]
-    pub struct TraceRow {
-        /// Trial number.
-        pub trial: u64,
-        /// Control step within the trial.
-        pub step: u64,
-        /// Simulation time, s.
-        pub t_s: f64,
-        /// Body position, m.
-        pub body_pos: [f64; 3],
-        /// Body quaternion (w, x, y, z).
-        pub body_quat: [f64; 4],
-        /// Joint angles, rad, motor order.
-        pub q: [f64; 18],
-        /// Hip, knee, ankle, foot of each leg, m.
-        pub points: [[[f64; 3]; 4]; 6],
-        /// Foot contact per leg.
-        pub contact: [bool; 6],
-        /// Ground-plane distance from the trial's start, m.
-        pub distance_m: f64,
-        /// The 54 gait parameters in force.
-        pub params: [f64; 54],
-    }
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 // scope replay: a small canvas-2D renderer for a recorded hexapod trace.
 //
-// Everything the page needs is inline: the data is the JSON in <script id="scope-data"> (written by
+// Everything the page needs is inline: the data is the JSON block with id "scope-data" (written by
 // `scope replay`, schema "scope-replay-1", see crates/scope/src/replay.rs), and this script draws it
 // with a hand-written perspective projection and a painter's sort. No libraries, no network.
 (function () {
@@ -370,8 +370,8 @@
     }
     D.trials.forEach((tr, k) => {
       const span = document.createElement("span");
-      span.textContent = `trial ${tr.trial}: ${tr.distance_m.toFixed(3)} m`;
-      span.title = "jump to the start of this trial";
+      span.textContent = tr.fault ? `trial ${tr.trial}: fault, 0 m` : `trial ${tr.trial}: ${tr.distance_m.toFixed(3)} m`;
+      span.title = tr.fault ? `ended in a fault: ${tr.fault} (click to jump)` : "jump to the start of this trial";
       span.style.cursor = "pointer";
       span.addEventListener("click", () => { pause(); seek(tr.start); });
       span.dataset.index = String(k);

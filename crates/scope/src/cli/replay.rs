@@ -1,10 +1,160 @@
-//! `scope replay` (not implemented yet).
+//! `scope replay`: a self-contained HTML page that replays a gait in 3D.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use scope::evolve::BestGenome;
+use scope::io::write_atomic;
+use scope::replay::{self, ReplayMeta};
+
+use super::ConfigArgs;
 
 /// Arguments of `scope replay`.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(group = clap::ArgGroup::new("source").required(true).args(["genome", "gait", "trace"]))]
+pub struct Args {
+    /// Replay the genome of a `best.json` (written by `scope evolve`) with its run's config.
+    #[arg(long)]
+    pub genome: Option<PathBuf>,
+    /// Replay a built-in gait: `tripod` (the reference tripod gait of scope-sim).
+    #[arg(long)]
+    pub gait: Option<String>,
+    /// Replay a recorded trace CSV (docs/design.md "Trace").
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Trials to run (--genome, --gait; default 1) or to keep from the start of the trace
+    /// (--trace; default all).
+    #[arg(long)]
+    pub trials: Option<usize>,
+    /// The simulator settings for --gait (ignored with --genome, which uses the run's config).
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Also write the recorded trace as CSV here (--genome, --gait).
+    #[arg(long)]
+    pub save_trace: Option<PathBuf>,
+    /// The HTML file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
 /// Runs `scope replay`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`scope replay` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let trials_arg = args.trials;
+    if trials_arg == Some(0) || trials_arg.is_some_and(|n| n > replay::MAX_TRIALS) {
+        anyhow::bail!(
+            "--trials = {}: allowed 1..={}",
+            trials_arg.unwrap_or(0),
+            replay::MAX_TRIALS
+        );
+    }
+    let (trace, meta) = if let Some(path) = &args.trace {
+        if args.save_trace.is_some() {
+            anyhow::bail!(
+                "--save-trace: only with --genome or --gait (the trace is already a file)"
+            );
+        }
+        let file =
+            std::fs::File::open(path).with_context(|| format!("--trace {}", path.display()))?;
+        let mut rows = scope_sim::read_trace_csv(std::io::BufReader::new(file))
+            .with_context(|| format!("--trace {}", path.display()))?;
+        if let Some(n) = trials_arg {
+            keep_first_trials(&mut rows, n);
+        }
+        let meta = ReplayMeta {
+            title: "scope replay".to_owned(),
+            source: format!("trace {}", path.display()),
+            results: Vec::new(),
+        };
+        (rows, meta)
+    } else {
+        let trials = trials_arg.unwrap_or(1);
+        let (rec, title, source) = if let Some(path) = &args.genome {
+            let best =
+                BestGenome::read(path).with_context(|| format!("--genome {}", path.display()))?;
+            let mut policy = best
+                .policy()
+                .with_context(|| format!("--genome {}", path.display()))?;
+            let rec = replay::record(&best.config.sim, &mut policy, trials)?;
+            let source = format!(
+                "{}: method {}, seed {}, generation {}, fitness during the run {:.3} m; replayed on a fresh robot",
+                path.display(),
+                best.method,
+                best.config.run.seed,
+                best.generation,
+                best.fitness
+            );
+            (
+                rec,
+                format!("scope replay: best {} genome", best.method),
+                source,
+            )
+        } else {
+            let gait = args.gait.as_deref().unwrap_or_default();
+            if gait != "tripod" {
+                anyhow::bail!("--gait = {gait:?}: allowed: tripod");
+            }
+            let cfg = args.config.resolve()?;
+            let rec = replay::record(&cfg.sim, &mut scope_sim::tripod_gait(), trials)?;
+            let source = format!("--gait tripod, {} mode", mode_name(&cfg.sim));
+            (rec, "scope replay: tripod gait".to_owned(), source)
+        };
+        if let Some(path) = &args.save_trace {
+            let mut buf = Vec::new();
+            scope_sim::write_trace_csv(&mut buf, &rec.trace)?;
+            write_atomic(path, &buf).with_context(|| format!("--save-trace {}", path.display()))?;
+        }
+        (
+            rec.trace,
+            ReplayMeta {
+                title,
+                source,
+                results: rec.results,
+            },
+        )
+    };
+    let html = replay::render_html(&trace, &meta).context("cannot make the replay page")?;
+    write_atomic(&args.out, html.as_bytes())
+        .with_context(|| format!("--out {}", args.out.display()))?;
+    let data = replay::replay_data(&trace, &meta)?;
+    let distances: Vec<String> = data
+        .trials
+        .iter()
+        .map(|t| match &t.fault {
+            Some(f) => format!("trial {}: fault ({f})", t.trial),
+            None => format!("trial {}: {:.3} m", t.trial, t.distance_m),
+        })
+        .collect();
+    eprintln!(
+        "wrote {} ({} trials, {} frames, {:.0} kB): {}",
+        args.out.display(),
+        data.trials.len(),
+        data.t_s.len(),
+        html.len() as f64 / 1000.0,
+        distances.join(", ")
+    );
+    Ok(())
+}
+
+/// Drops every row after the first `n` trials of the trace (trials counted as runs of equal
+/// `trial` values, in order).
+fn keep_first_trials(rows: &mut Vec<scope_sim::TraceRow>, n: usize) {
+    let mut seen = 0;
+    let mut last = None;
+    let cut = rows.iter().position(|r| {
+        if last != Some(r.trial) {
+            last = Some(r.trial);
+            seen += 1;
+        }
+        seen > n
+    });
+    if let Some(cut) = cut {
+        rows.truncate(cut);
+    }
+}
+
+fn mode_name(sim: &scope_sim::SimConfig) -> &'static str {
+    match sim.mode {
+        scope_sim::TrialMode::Continuous => "continuous",
+        scope_sim::TrialMode::Reset => "reset",
+    }
 }

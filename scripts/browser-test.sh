@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Browser test of `scope replay`: the page is opened in Debian's headless Chromium (driven by
+# playwright-core, pinned in tests/browser/package-lock.json; never a downloaded browser) and must
+# load with no console error and no network request, draw a non-blank canvas, move the robot when
+# the time scrubber moves, and show at the end of the trial the distance that
+# `scope simulate --gait tripod --trials 1` reports as the trial's fitness.
+#
+# Self-contained: installs chromium (apt) and playwright-core (npm ci) when missing, builds the
+# debug `scope` binary unless SCOPE_BIN names one. Prints one line per check and a final line
+# "N passed, M failed"; exits non-zero on any failure.
+#
+#   scripts/browser-test.sh                  # the test
+#   SHOTS=docs/img scripts/browser-test.sh   # also save a screenshot of the replay there
+set -uo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+
+fail_setup() {
+  echo "FAIL - setup: $*"
+  echo "0 passed, 1 failed"
+  exit 1
+}
+
+# 1. Chromium from Debian.
+CHROMIUM=${CHROMIUM:-/usr/bin/chromium}
+if [ ! -x "$CHROMIUM" ]; then
+  echo "installing chromium (apt)"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null && SUDO=sudo
+  { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium; } \
+    >/tmp/scope-browser-apt.log 2>&1 || fail_setup "apt-get install chromium failed (see /tmp/scope-browser-apt.log)"
+fi
+[ -x "$CHROMIUM" ] || fail_setup "no chromium at $CHROMIUM"
+
+# 2. playwright-core, exactly as locked.
+command -v node >/dev/null && command -v npm >/dev/null || fail_setup "node and npm are needed"
+if [ ! -f tests/browser/node_modules/playwright-core/package.json ] \
+  || ! grep -q "\"version\": \"$(node -p "require('./tests/browser/package-lock.json').packages['node_modules/playwright-core'].version")\"" \
+    tests/browser/node_modules/playwright-core/package.json; then
+  (cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error) \
+    || fail_setup "npm ci in tests/browser failed"
+fi
+
+# 3. The scope binary.
+if [ -z "${SCOPE_BIN:-}" ]; then
+  cargo build -q -p scope --bin scope || fail_setup "cargo build -p scope failed"
+  SCOPE_BIN=$ROOT/target/debug/scope
+fi
+[ -x "$SCOPE_BIN" ] || fail_setup "no scope binary at $SCOPE_BIN"
+
+# 4. The page and the simulator's own fitness for the same trial.
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/scope-browser-XXXXXX")
+trap 'rm -rf "$TMP"' EXIT
+"$SCOPE_BIN" replay --gait tripod --trials 1 --out "$TMP/gait.html" 2>"$TMP/replay.err" \
+  || fail_setup "scope replay failed: $(tail -n 1 "$TMP/replay.err")"
+"$SCOPE_BIN" simulate --gait tripod --trials 1 >"$TMP/sim.json" 2>"$TMP/sim.err" \
+  || fail_setup "scope simulate failed: $(tail -n 1 "$TMP/sim.err")"
+# The first `distance_m` in the JSON (depth first, in document order) is trial 0's fitness.
+EXPECTED=$(node -e '
+  const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
+  const find = (v) => {
+    if (v && typeof v === "object") {
+      if (!Array.isArray(v) && typeof v.distance_m === "number") return v.distance_m;
+      for (const x of Object.values(v)) { const r = find(x); if (r !== undefined) return r; }
+    }
+    return undefined;
+  };
+  const d = find(j);
+  if (d === undefined) process.exit(1);
+  console.log(String(d));' "$TMP/sim.json") \
+  || fail_setup "no distance_m in the output of scope simulate: $(head -c 300 "$TMP/sim.json")"
+echo "simulator fitness of trial 0: $EXPECTED m"
+
+# 5. The browser checks.
+CHROMIUM=$CHROMIUM node tests/browser/replay.test.mjs "$TMP/gait.html" "$EXPECTED" ${SHOTS:+"$SHOTS"}
