@@ -293,13 +293,16 @@ impl Config {
     }
 }
 
-/// Folds a TOML parse error onto one line: `line L: message`.
+/// Folds a TOML parse error onto one line: ``line L (`the line`): message``.
 fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
     match e.span() {
         Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: {msg}")
+            let start = span.start.min(text.len());
+            let line = text[..start].matches('\n').count() + 1;
+            // The line itself names the field, which serde's type errors do not.
+            let src = text.lines().nth(line - 1).unwrap_or("").trim();
+            format!("line {line} (`{src}`): {msg}")
         }
         None => msg,
     }
