@@ -1,1 +1,287 @@
-//! placeholder (work in progress).
+//! Plots of fitness curves: the mean over runs of the per-generation average fitness, with a
+//! 95% band, one colour per method, optionally with the paper's reference curves drawn dashed.
+//!
+//! The same drawing code renders SVG (a string, no fonts needed at render time: the viewer
+//! draws the text) and PNG (rasterised by plotters; its text uses the system's sans-serif font
+//! through fontconfig, on Debian `fonts-dejavu-core`).
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Width and height of the curve plots, in pixels.
+pub const PLOT_SIZE: (u32, u32) = (1000, 620);
+
+/// Label of the x axis.
+pub const X_LABEL: &str = "generation";
+/// Label of the y axis: the fitness is the ground-plane distance covered in one trial.
+pub const Y_LABEL: &str = "distance per 15 s trial (m)";
+
+/// What can go wrong when plotting.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// Nothing to draw.
+    #[error("nothing to plot: {0}")]
+    Empty(String),
+    /// The drawing backend failed (e.g. no font for the PNG text).
+    #[error("drawing the plot failed: {0}")]
+    Draw(String),
+    /// Writing the file failed.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// One method's curve: `mean[g]` at generation g with the band `lo[g] ..= hi[g]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveSeries {
+    /// Legend label (the method name).
+    pub label: String,
+    /// Mean over runs, one value per generation from 0.
+    pub mean: Vec<f64>,
+    /// Lower edge of the band (same length as `mean`).
+    pub lo: Vec<f64>,
+    /// Upper edge of the band (same length as `mean`).
+    pub hi: Vec<f64>,
+}
+
+/// A reference curve given at a few generations (drawn dashed with markers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceCurve {
+    /// Legend label.
+    pub label: String,
+    /// Index into the series list whose colour it takes, if any.
+    pub colour_of: Option<usize>,
+    /// (generation, value) points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The generations at which SCOPE-reference.md §6 gives the paper's mean curves.
+pub const PAPER_GENERATIONS: [u32; 8] = [0, 100, 250, 500, 1000, 2000, 3000, 5000];
+/// The paper's SCOPE curve: mean over 500 runs of the per-generation average fitness (m per
+/// 15 s trial) at [`PAPER_GENERATIONS`], recomputed from the authors' raw logs
+/// (SCOPE-reference.md §6, row "SCOPE").
+pub const PAPER_SCOPE_CURVE: [f64; 8] = [0.78, 2.68, 6.18, 9.07, 10.92, 12.48, 13.33, 14.24];
+/// The paper's raw-input baseline curve at [`PAPER_GENERATIONS`] (SCOPE-reference.md §6, row
+/// "baseline").
+pub const PAPER_BASELINE_CURVE: [f64; 8] = [0.78, 3.84, 5.99, 7.38, 8.66, 10.19, 11.05, 11.88];
+
+/// The paper's curve for a method folder name: `scope` → the SCOPE row, `raw` → the baseline
+/// row, anything else → `None`.
+pub fn paper_curve(method: &str) -> Option<(&'static str, [f64; 8])> {
+    match method {
+        "scope" => Some(("SCOPE (paper)", PAPER_SCOPE_CURVE)),
+        "raw" => Some(("baseline (paper)", PAPER_BASELINE_CURVE)),
+        _ => None,
+    }
+}
+
+/// Colour of series `i` (Tableau-like palette, readable on white and for most colour-blind
+/// readers).
+pub fn colour(i: usize) -> RGBColor {
+    const PALETTE: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Renders the curve plot as an SVG document.
+pub fn curves_svg(
+    title: &str,
+    series: &[CurveSeries],
+    reference: &[ReferenceCurve],
+) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, PLOT_SIZE).into_drawing_area();
+        draw_curves(&root, title, series, reference)?;
+        root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
+/// Renders the curve plot as a PNG file at `path`, atomically: drawn to a temporary sibling
+/// (`.<stem>.tmp.png`, the backend picks the format from the extension) and renamed.
+pub fn write_curves_png(
+    path: &Path,
+    title: &str,
+    series: &[CurveSeries],
+    reference: &[ReferenceCurve],
+) -> Result<(), PlotError> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{stem}.tmp.png"));
+    let result = (|| {
+        let root = BitMapBackend::new(&tmp, PLOT_SIZE).into_drawing_area();
+        draw_curves(&root, title, series, reference)?;
+        root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
+        drop(root);
+        std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Draws title, axes, bands, mean lines, dashed reference curves and the legend.
+fn draw_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[CurveSeries],
+    reference: &[ReferenceCurve],
+) -> Result<(), PlotError> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(e.to_string());
+    let x_max = series
+        .iter()
+        .map(|s| s.mean.len().saturating_sub(1))
+        .max()
+        .ok_or_else(|| PlotError::Empty("no curves".into()))?
+        .max(1) as f64;
+    // The y range covers every band and every reference point within the x range.
+    let ref_in_range = reference
+        .iter()
+        .flat_map(|r| r.points.iter())
+        .filter(|p| p.0 <= x_max);
+    let ys = series
+        .iter()
+        .flat_map(|s| s.lo.iter().chain(&s.hi).chain(&s.mean))
+        .copied()
+        .chain(ref_in_range.map(|p| p.1))
+        .filter(|y| y.is_finite());
+    let (y_min, y_max) = ys.fold((0.0f64, f64::NEG_INFINITY), |(lo, hi), y| {
+        (lo.min(y), hi.max(y))
+    });
+    if !y_max.is_finite() {
+        return Err(PlotError::Empty("no finite values".into()));
+    }
+    let pad = ((y_max - y_min) * 0.05).max(0.1);
+    let (y_lo, y_hi) = (if y_min < 0.0 { y_min - pad } else { 0.0 }, y_max + pad);
+
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .margin_right(28)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..x_max, y_lo..y_hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(X_LABEL)
+        .y_desc(Y_LABEL)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.1}"))
+        .axis_desc_style(("sans-serif", 18))
+        .label_style(("sans-serif", 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+
+    for (i, s) in series.iter().enumerate() {
+        let c = colour(i);
+        if s.lo.len() == s.mean.len() && s.hi.len() == s.mean.len() && s.mean.len() > 1 {
+            // The band as one closed polygon: upper edge forward, lower edge back.
+            let upper = s.hi.iter().enumerate().map(|(g, &y)| (g as f64, y));
+            let lower = s.lo.iter().enumerate().rev().map(|(g, &y)| (g as f64, y));
+            let poly: Vec<(f64, f64)> = upper.chain(lower).filter(|p| p.1.is_finite()).collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18).filled())))
+                .map_err(err)?;
+        }
+        let line = s.mean.iter().enumerate().map(|(g, &y)| (g as f64, y));
+        chart
+            .draw_series(LineSeries::new(line, c.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("{} (mean, 95% CI band)", s.label))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(2)));
+    }
+    for (k, r) in reference.iter().enumerate() {
+        let c = r
+            .colour_of
+            .map(colour)
+            .unwrap_or_else(|| colour(series.len() + k));
+        let pts: Vec<(f64, f64)> = r.points.iter().copied().filter(|p| p.0 <= x_max).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let style = c.stroke_width(2);
+        chart
+            .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+            .map_err(err)?
+            .label(r.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 9, y)], c.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(190, 190, 190))
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demo() -> Vec<CurveSeries> {
+        let mean: Vec<f64> = (0..50).map(|g| (g as f64).sqrt()).collect();
+        vec![CurveSeries {
+            label: "scope".into(),
+            lo: mean.iter().map(|m| m - 0.5).collect(),
+            hi: mean.iter().map(|m| m + 0.5).collect(),
+            mean,
+        }]
+    }
+
+    #[test]
+    fn svg_has_labels_and_legend() {
+        let reference = vec![ReferenceCurve {
+            label: "SCOPE (paper)".into(),
+            colour_of: Some(0),
+            points: vec![(0.0, 0.78), (100.0, 2.68)],
+        }];
+        let svg = curves_svg("test", &demo(), &reference).unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
+        for text in [
+            X_LABEL,
+            Y_LABEL,
+            "scope (mean, 95% CI band)",
+            "SCOPE (paper)",
+        ] {
+            assert!(svg.contains(text), "missing {text:?}");
+        }
+    }
+
+    #[test]
+    fn empty_input_is_an_error_not_a_panic() {
+        assert!(matches!(
+            curves_svg("t", &[], &[]),
+            Err(PlotError::Empty(_))
+        ));
+    }
+}

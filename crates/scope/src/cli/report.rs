@@ -1,10 +1,60 @@
-//! `scope report` (not implemented yet).
+//! `scope report`: statistics, curve plots and a markdown report for a run tree.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use scope::report::{self, ReportOptions};
 
 /// Arguments of `scope report`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The run tree: DIR/<method>/run-<i>/ as written by `scope compare` (or assembled from
+    /// cluster jobs). report.md, stats.json, curves.svg and curves.png are written into it.
+    dir: PathBuf,
+    /// Draw the paper's mean curves (SCOPE-reference.md §6) dashed on the plot.
+    #[arg(long)]
+    paper_overlay: bool,
+    /// Bootstrap resamples for the 95% CI of the difference in medians.
+    #[arg(long, default_value_t = report::DEFAULT_BOOTSTRAP as u64,
+          value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+    bootstrap: u64,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
 
 /// Runs `scope report`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`scope report` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let opts = ReportOptions {
+        paper_overlay: args.paper_overlay,
+        bootstrap: args.bootstrap as usize,
+        seed: args.seed,
+    };
+    let (rep, files) = report::write_report(&args.dir, &opts)
+        .with_context(|| format!("scope report {}", args.dir.display()))?;
+    for m in &rep.methods {
+        let fin = m
+            .final_generation
+            .as_ref()
+            .map(|s| format!("final {:.2} m", s.mean))
+            .unwrap_or_else(|| "no usable run".into());
+        println!("{}: {} runs ({} skipped), {fin}", m.name, m.runs, m.skipped);
+    }
+    for c in &rep.comparisons {
+        let mw = &c.best_so_far.mann_whitney;
+        println!(
+            "{} > {} (best so far): U = {}, p = {:.3e} ({})",
+            c.a, c.b, mw.u, mw.p, mw.method
+        );
+    }
+    for s in &rep.skipped {
+        println!("skipped {}: {}", s.path, s.reason);
+    }
+    let mut written = vec![files.markdown, files.stats];
+    written.extend(files.svg);
+    written.extend(files.png);
+    for w in written {
+        println!("wrote {}", w.display());
+    }
+    Ok(())
 }

@@ -1,10 +1,98 @@
-//! `scope stats` (not implemented yet).
+//! `scope stats`: statistical tests on users' own data.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use scope::stats::{self, Alternative, Method};
 
 /// Subcommands of `scope stats`.
 #[derive(clap::Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Mann–Whitney U test of two samples (files with one number per line; blank lines and
+    /// lines starting with '#' are ignored). Prints JSON: u (the first sample's U, scipy's
+    /// convention), p, method, n1, n2, cliffs_delta, a12, and a bootstrap CI of the median
+    /// difference.
+    MannWhitney(MannWhitneyArgs),
+}
+
+/// Arguments of `scope stats mann-whitney`.
+#[derive(clap::Args)]
+pub struct MannWhitneyArgs {
+    /// First sample (its U is reported).
+    a: PathBuf,
+    /// Second sample.
+    b: PathBuf,
+    /// Alternative hypothesis about the first sample: greater, less or two-sided.
+    #[arg(long, default_value = "two-sided")]
+    alternative: Alternative,
+    /// p-value method: auto (exact if a sample has ≤ 8 values and there are no ties, as
+    /// scipy), exact or asymptotic.
+    #[arg(long, default_value = "auto")]
+    method: Method,
+    /// Bootstrap resamples for the 95% CI of the difference in medians (0: skip it).
+    #[arg(long, default_value_t = scope::report::DEFAULT_BOOTSTRAP)]
+    bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
 
 /// Runs `scope stats`.
 pub fn run(command: Command) -> anyhow::Result<()> {
-    match command {}
+    match command {
+        Command::MannWhitney(args) => mann_whitney(args),
+    }
+}
+
+fn mann_whitney(args: MannWhitneyArgs) -> anyhow::Result<()> {
+    let a = read_numbers(&args.a)?;
+    let b = read_numbers(&args.b)?;
+    let r = stats::mann_whitney_u(&a, &b, args.alternative, args.method)?;
+    let mut out = serde_json::json!({
+        "u": r.u,
+        "u2": r.u2,
+        "p": r.p,
+        "method": r.method,
+        "alternative": r.alternative,
+        "n1": r.n1,
+        "n2": r.n2,
+        "ties": r.ties,
+        "z": r.z,
+        "cliffs_delta": stats::cliffs_delta(&a, &b)?,
+        "a12": stats::vargha_delaney_a12(&a, &b)?,
+        "median_a": stats::median(&a)?,
+        "median_b": stats::median(&b)?,
+    });
+    if args.bootstrap > 0 {
+        let ci = stats::bootstrap_median_diff_ci(&a, &b, args.bootstrap, 0.95, args.seed)?;
+        out["median_diff_ci95"] = serde_json::to_value(ci)?;
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// Reads one finite number per line; blank lines and `#` comments are skipped. A bad line is
+/// a one-line error naming the file and the 1-based line number.
+pub fn read_numbers(path: &Path) -> anyhow::Result<Vec<f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut values = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => values.push(v),
+            _ => bail!(
+                "{}:{}: {t:?} is not a finite number (expected one number per line)",
+                path.display(),
+                i + 1
+            ),
+        }
+    }
+    if values.is_empty() {
+        bail!("{}: no numbers found", path.display());
+    }
+    Ok(values)
 }

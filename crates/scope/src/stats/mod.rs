@@ -10,7 +10,7 @@ mod descriptive;
 mod effect;
 mod mann_whitney;
 
-pub use curves::{first_above, overtake_generation, trapezoid_auc};
+pub use curves::{first_above, moving_average, overtake_generation, trapezoid_auc};
 pub use descriptive::{Summary, describe, mean, mean_ci, median, quantile, sd};
 pub use effect::{BootstrapCi, bootstrap_median_diff_ci, cliffs_delta, vargha_delaney_a12};
 pub use mann_whitney::{Alternative, MannWhitney, Method, exact_u_counts, mann_whitney_u};
