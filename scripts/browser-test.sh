@@ -43,7 +43,8 @@ fi
 
 # 3. The scope binary.
 if [ -z "${SCOPE_BIN:-}" ]; then
-  cargo build -q -p scope --bin scope || fail_setup "cargo build -p scope failed"
+  cargo build -q -p scope --bin scope 2>/tmp/scope-browser-build.log \
+    || fail_setup "cargo build -p scope failed (see /tmp/scope-browser-build.log)"
   SCOPE_BIN=$ROOT/target/debug/scope
 fi
 [ -x "$SCOPE_BIN" ] || fail_setup "no scope binary at $SCOPE_BIN"
@@ -51,25 +52,32 @@ fi
 # 4. The page and the simulator's own fitness for the same trial.
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/scope-browser-XXXXXX")
 trap 'rm -rf "$TMP"' EXIT
-"$SCOPE_BIN" replay --gait tripod --trials 1 --out "$TMP/gait.html" 2>"$TMP/replay.err" \
-  || fail_setup "scope replay failed: $(tail -n 1 "$TMP/replay.err")"
-"$SCOPE_BIN" simulate --gait tripod --trials 1 >"$TMP/sim.json" 2>"$TMP/sim.err" \
-  || fail_setup "scope simulate failed: $(tail -n 1 "$TMP/sim.err")"
-# The first `distance_m` in the JSON (depth first, in document order) is trial 0's fitness.
-EXPECTED=$(node -e '
-  const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
-  const find = (v) => {
-    if (v && typeof v === "object") {
-      if (!Array.isArray(v) && typeof v.distance_m === "number") return v.distance_m;
-      for (const x of Object.values(v)) { const r = find(x); if (r !== undefined) return r; }
-    }
-    return undefined;
-  };
-  const d = find(j);
-  if (d === undefined) process.exit(1);
-  console.log(String(d));' "$TMP/sim.json") \
-  || fail_setup "no distance_m in the output of scope simulate: $(head -c 300 "$TMP/sim.json")"
-echo "simulator fitness of trial 0: $EXPECTED m"
+"$SCOPE_BIN" replay --gait tripod --trials 1 --out "$TMP/gait.html" --save-trace "$TMP/trace.csv" \
+  2>"$TMP/replay.err" || fail_setup "scope replay failed: $(tail -n 1 "$TMP/replay.err")"
+if "$SCOPE_BIN" simulate --gait tripod --trials 1 >"$TMP/sim.json" 2>"$TMP/sim.err"; then
+  # The first `distance_m` in the JSON (depth first, in document order) is trial 0's fitness.
+  EXPECTED=$(node -e '
+    const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
+    const find = (v) => {
+      if (v && typeof v === "object") {
+        if (!Array.isArray(v) && typeof v.distance_m === "number") return v.distance_m;
+        for (const x of Object.values(v)) { const r = find(x); if (r !== undefined) return r; }
+      }
+      return undefined;
+    };
+    const d = find(j);
+    if (d === undefined) process.exit(1);
+    console.log(String(d));' "$TMP/sim.json") \
+    || fail_setup "no distance_m in the output of scope simulate: $(head -c 300 "$TMP/sim.json")"
+  echo "scope simulate: fitness of trial 0 = $EXPECTED m"
+elif grep -q -e "not implemented" -e "unexpected argument" "$TMP/sim.err"; then
+  # Until `scope simulate` exists: the simulator's own trace of the same trial, whose last
+  # distance_m is TrialResult::distance_m (asserted in crates/scope/tests/replay_html.rs).
+  EXPECTED=$(tail -n 1 "$TMP/trace.csv" | awk -F, '{print $107}')
+  echo "NOTE: scope simulate is not implemented yet; using the last distance_m of the saved trace: $EXPECTED m"
+else
+  fail_setup "scope simulate failed: $(tail -n 1 "$TMP/sim.err")"
+fi
 
 # 5. The browser checks.
 CHROMIUM=$CHROMIUM node tests/browser/replay.test.mjs "$TMP/gait.html" "$EXPECTED" ${SHOTS:+"$SHOTS"}

@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use scope_sim::{FRAME_COLS, LEG_NAMES, MOTORS, PoseHistory, PoseSensor, SimConfig, TraceRow};
 
 /// File names written by [`write_pngs`], in order.
@@ -246,7 +247,7 @@ const DIVERGING: [(u8, u8, u8); 7] = [
     (178, 24, 43),
 ];
 
-/// Draws an `n × cols` heat map (`value(row, col)` in [0, 1] → colour) with legs on the y axis.
+/// Draws an `n × cols` heat map (`colour(row, col)`), row 0 at the top, rows named `row_names`.
 #[allow(clippy::too_many_arguments)]
 fn heat_map(
     area: &Area,
@@ -254,6 +255,7 @@ fn heat_map(
     n: usize,
     cols: usize,
     x_desc: &str,
+    row_names: &[String],
     colour: &dyn Fn(usize, usize) -> RGBColor,
     outline: Option<(usize, usize)>,
 ) -> DrawResult {
@@ -267,6 +269,7 @@ fn heat_map(
         .configure_mesh()
         .disable_mesh()
         .x_desc(x_desc)
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_labels(0)
         .label_style(("sans-serif", 13))
         .draw()?;
@@ -279,16 +282,18 @@ fn heat_map(
             )
         })
     }))?;
-    // Leg names at the row centres (row 0 = RP at the top, as in X).
-    let labels = (0..n).map(|r| {
-        let name = LEG_NAMES.get(r).copied().unwrap_or("?");
-        Text::new(
-            name.to_owned(),
-            (-0.045 * cols as f64, (n - r) as f64 - 0.35),
-            ("sans-serif", 13),
-        )
-    });
-    chart.draw_series(labels)?;
+    // Row names at the row centres (row 0 at the top, as in the matrix), in the label area.
+    let base = area.get_base_pixel();
+    let style =
+        TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Right, VPos::Center));
+    for (r, name) in row_names.iter().enumerate().take(n) {
+        let (px, py) = chart.backend_coord(&(0.0, (n - r) as f64 - 0.5));
+        area.draw(&Text::new(
+            name.clone(),
+            (px - base.0 - 6, py - base.1),
+            style.clone(),
+        ))?;
+    }
     if let Some((k1, k2)) = outline {
         let y0 = (n - k1) as f64;
         let style = ShapeStyle {
@@ -313,16 +318,16 @@ fn colour_bar(
     colour: &dyn Fn(f64) -> RGBColor,
 ) -> DrawResult {
     let mut chart = ChartBuilder::on(area)
-        .margin_top(36)
+        .caption(label, ("sans-serif", 12))
+        .margin_top(14)
         .margin_bottom(44)
         .margin_right(8)
-        .y_label_area_size(58)
+        .y_label_area_size(44)
         .build_cartesian_2d(0f64..1f64, lo..hi)?;
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
-        .y_desc(label)
         .y_labels(6)
         .label_style(("sans-serif", 12))
         .draw()?;
@@ -347,16 +352,20 @@ fn draw_pose(root: &Area, v: &DctView, subtitle: &str) -> DrawResult {
         v.n, v.m, frames
     );
     let colour = |r: usize, c: usize| colour_map(&DIVERGING, 0.5 + 0.5 * v.x[r * v.m + c] / scale);
+    let legs: Vec<String> = (0..v.n)
+        .map(|r| LEG_NAMES.get(r).copied().unwrap_or("?").to_owned())
+        .collect();
     heat_map(
         &left,
         &caption,
         v.n,
         v.m,
         "column of X (9 per frame; frame 0 = newest)",
+        &legs,
         &colour,
         None,
     )?;
-    colour_bar(&right, -scale, scale, "X (rad, rad/s, rad/s²)", &|t| {
+    colour_bar(&right, -scale, scale, "X (rad, /s, /s²)", &|t| {
         colour_map(&DIVERGING, t)
     })
 }
@@ -371,9 +380,10 @@ fn draw_dct(root: &Area, v: &DctView, subtitle: &str) -> DrawResult {
         .collect();
     let hi = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let hi = if hi.is_finite() { hi.ceil() } else { 0.0 };
-    let lo = hi - 8.0; // eight decades; anything smaller shows as the darkest colour
+    let lo = hi - 6.0; // six decades; anything smaller shows as the darkest colour
     let colour = |r: usize, c: usize| colour_map(&VIRIDIS, (logs[r * v.m + c] - lo) / (hi - lo));
     let (k1, k2) = v.keep;
+    let freqs: Vec<String> = (0..v.n).map(|u| format!("u={u}")).collect();
     let caption = format!(
         "log10 |C|, C = DCT-II(X) ({}x{}); kept block {k1}x{k2} (red) keeps rho = {:.4} — {subtitle}",
         v.n, v.m, v.rho_keep
@@ -383,7 +393,8 @@ fn draw_dct(root: &Area, v: &DctView, subtitle: &str) -> DrawResult {
         &caption,
         v.n,
         v.m,
-        "temporal frequency v",
+        "temporal frequency v (rows: spatial frequency u)",
+        &freqs,
         &colour,
         Some((k1, k2)),
     )?;
@@ -394,7 +405,8 @@ fn draw_dct(root: &Area, v: &DctView, subtitle: &str) -> DrawResult {
         &caption,
         v.n,
         zoom,
-        "temporal frequency v (rows: spatial frequency u = 0..5, top = 0)",
+        "temporal frequency v",
+        &freqs,
         &colour,
         Some((k1, k2)),
     )?;

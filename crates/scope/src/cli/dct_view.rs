@@ -15,8 +15,8 @@ pub struct Args {
     #[arg(long)]
     pub trace: PathBuf,
     /// The kept block K1xK2 to outline (default: the config's compression.k1 x k2, 6x9).
-    #[arg(long, value_parser = parse_keep)]
-    pub keep: Option<(usize, usize)>,
+    #[arg(long)]
+    pub keep: Option<String>,
     /// The simulator settings the trace was recorded with (control step, read steps, history).
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -26,7 +26,7 @@ pub struct Args {
 }
 
 fn parse_keep(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("`{s}`: expected K1xK2 with whole numbers >= 1, e.g. 6x9");
+    let bad = || format!("--keep {s}: expected K1xK2 with whole numbers >= 1, e.g. 6x9");
     let (a, b) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let k1: usize = a.trim().parse().map_err(|_| bad())?;
     let k2: usize = b.trim().parse().map_err(|_| bad())?;
@@ -39,9 +39,10 @@ fn parse_keep(s: &str) -> Result<(usize, usize), String> {
 /// Runs `scope dct-view`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = args.config.resolve()?;
-    let keep = args
-        .keep
-        .unwrap_or((cfg.compression.k1, cfg.compression.k2));
+    let keep = match &args.keep {
+        Some(s) => parse_keep(s).map_err(anyhow::Error::msg)?,
+        None => (cfg.compression.k1, cfg.compression.k2),
+    };
     let what = format!("--trace {}", args.trace.display());
     let file = std::fs::File::open(&args.trace).with_context(|| what.clone())?;
     let trace =
