@@ -300,7 +300,10 @@ fn report_numbers_match_the_run_files() {
     // topk starts lower and learns slower: never above.
     assert_eq!(comps[1]["curves"]["first_above"], Value::Null);
     assert_eq!(comps[1]["curves"]["overtakes_at"], Value::Null);
-    assert!(md.contains("topk's mean curve never rises above raw's"), "{md}");
+    assert!(
+        md.contains("topk's mean curve never rises above raw's"),
+        "{md}"
+    );
 
     // Replay hook.
     assert!(
@@ -350,4 +353,52 @@ fn malformed_csv_skips_the_run_with_the_line_number() {
         rep.skipped
     );
     assert!(rep.comparisons.is_empty());
+}
+
+#[test]
+fn cli_writes_the_files_and_fails_in_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    for r in 0..2 {
+        write_run(tmp.path(), "scope", r, true, None);
+        write_run(tmp.path(), "raw", r, true, None);
+    }
+    let bin = env!("CARGO_BIN_EXE_scope");
+    let dir = tmp.path().to_str().unwrap();
+    let out = std::process::Command::new(bin)
+        .args([
+            "report",
+            dir,
+            "--bootstrap",
+            "200",
+            "--seed",
+            "1",
+            "--paper-overlay",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["report.md", "stats.json", "curves.svg", "curves.png"] {
+        assert!(tmp.path().join(f).is_file(), "{f} missing");
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("scope > raw"), "{stdout}");
+
+    let out = std::process::Command::new(bin)
+        .args(["report", dir, "--bootstrap", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let empty = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(bin)
+        .args(["report", empty.path().to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("no run folders"), "{err}");
 }
