@@ -18,8 +18,15 @@
   Motors: scope-sim drives each velocity actuator like Webots drives a position motor: every physics
   substep ctrl = clamp(P * (target - angle), +-max velocity), P = 10 1/s, max velocity 10 rad/s; the
   actuator force kv * (ctrl - joint velocity) is limited to the Mantis torques (forcerange).
-  kv is large so that the joint velocity follows the command (Webots/ODE enforce it as a constraint);
-  the implicitfast integrator treats that damping implicitly, which keeps it stable at 16 ms.
+  Webots/ODE enforce the commanded velocity as a constraint (no steady-state error); here kv = 2000
+  N m s/rad gives a stiffness P*kv = 2e4 N m/rad (the standing body sags about 2 cm). Larger kv is
+  stiffer but, at a 16 ms step, makes saturating motors jumpy.
+
+  Integrator: "discrete" (MuJoCo >= 3.13) solves the constraints and the implicit velocity update
+  together in the effective metric M + hD + h^2 K, so the stiff motor damping and the contacts do
+  not fight each other. With it a 16 ms step (2 substeps per 32 ms control step) gives the same
+  behaviour as a 2 ms step within a few per cent (tripod distance 11.9 vs 11.5 m, rest height
+  0.656 vs 0.656 m); implicitfast needs about 8 ms for that (it leaves the body bouncing at 16 ms).
 
   Joint ranges: MuJoCo hard stops slightly outside the control limits of the study (coxa +-15 deg,
   femur [40, 80] deg, tibia [-150, -105] deg), which scope-sim applies to every commanded target.
@@ -27,16 +34,23 @@
 
   Contacts: only the feet and the torso touch the ground (feet: contype 1, torso: contype 2,
   ground: conaffinity 3); the leg links collide with nothing, so there is no self-collision.
-  Friction: the Webots world uses Coulomb friction 12; MuJoCo uses the larger of the two geoms'
-  coefficients, and the elliptic cone keeps a friction this high stable.
+  Friction: the Webots world uses Coulomb friction 12, and so do we: MuJoCo uses the larger of the
+  two geoms' coefficients; the elliptic cone keeps a friction this high stable (the pyramidal cone
+  does not: the feet sink through the floor).
+  Contact softness: solref 0.04 s (MuJoCo needs a time constant of at least 2 steps), solimp
+  0.95-0.99 (stiffer than the default; the feet sink under 1 cm).
 -->
 <mujoco model="mantis">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.016" integrator="implicitfast" cone="elliptic" jacobian="dense"/>
+  <option timestep="0.016" integrator="discrete" cone="elliptic" jacobian="dense"/>
   <size memory="1M"/>
+  <option>
+    <!-- One kinematic tree: island discovery is pure overhead (about 6% of a step). -->
+    <flag island="disable"/>
+  </option>
 
   <default>
-    <geom contype="0" conaffinity="0" friction="12 0.005 0.0001" solref="0.04 1" rgba="0.75 0.75 0.8 1"/>
+    <geom contype="0" conaffinity="0" friction="12 0.005 0.0001" solref="0.04 1" solimp="0.95 0.99 0.001" rgba="0.75 0.75 0.8 1"/>
     <joint type="hinge" armature="0.1" damping="0"/>
     <default class="coxa">
       <joint range="-1.2 1.2"/>

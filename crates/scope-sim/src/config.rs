@@ -103,6 +103,9 @@ pub struct SimConfig {
     pub recentre_distance_m: f64,
     /// A state with any joint or body speed above this (rad/s or m/s) is a blow-up: 1000.
     pub fault_speed_limit: f64,
+    /// A body higher than this above the ground (or more than 1 m below it) is a blow-up: 10 m
+    /// (a Mantis cannot jump a tenth of that with its torque limits).
+    pub fault_height_limit_m: f64,
 }
 
 impl Default for SimConfig {
@@ -127,6 +130,7 @@ impl Default for SimConfig {
             actuator_kv: None,
             recentre_distance_m: 9000.0,
             fault_speed_limit: 1000.0,
+            fault_height_limit_m: 10.0,
         }
     }
 }
@@ -277,6 +281,7 @@ impl SimConfig {
         }
         positive("recentre_distance_m", self.recentre_distance_m)?;
         positive("fault_speed_limit", self.fault_speed_limit)?;
+        positive("fault_height_limit_m", self.fault_height_limit_m)?;
         if let Some(p) = &self.model
             && p.as_os_str().is_empty()
         {

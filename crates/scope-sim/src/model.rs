@@ -30,6 +30,7 @@ pub(crate) struct Layout {
     pub actuator_id: [usize; MOTORS],
     pub foot_geom: [usize; LEGS],
     pub root_qpos: usize,
+    pub root_dof: usize,
     /// The keyframe's joint angles, motor order.
     pub key_angles: [f64; MOTORS],
 }
@@ -80,6 +81,8 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
     Ok((model, layout))
 }
 
+// Motor i indexes several parallel arrays at once.
+#[allow(clippy::needless_range_loop)]
 fn find_layout(m: &MjModel) -> Result<Layout, String> {
     let f = m.ffi();
     let id = |ty: mjtObj, name: &str| m.name_to_id(ty, name);
@@ -97,6 +100,7 @@ fn find_layout(m: &MjModel) -> Result<Layout, String> {
         actuator_id: [0; MOTORS],
         foot_geom: [0; LEGS],
         root_qpos: m.jnt_qposadr()[root] as usize,
+        root_dof: m.jnt_dofadr()[root] as usize,
         key_angles: [0.0; MOTORS],
     };
     for i in 0..MOTORS {

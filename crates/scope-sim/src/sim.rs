@@ -197,6 +197,26 @@ impl Simulator {
         ([q[0], q[1], q[2]], [q[3], q[4], q[5], q[6]])
     }
 
+    /// The body's linear and angular velocity `(vx, vy, vz, wx, wy, wz)` (the free joint's qvel:
+    /// linear in the world frame, angular in the body frame).
+    pub fn body_velocity(&self) -> [f64; 6] {
+        let v = &self.data.qvel()[self.lay.root_dof..self.lay.root_dof + 6];
+        std::array::from_fn(|i| v[i])
+    }
+
+    /// World positions of the six foot centres (legs in reference order).
+    pub fn foot_positions(&mut self) -> [[f64; 3]; LEGS] {
+        self.data.kinematics();
+        let g = self.data.geom_xpos();
+        std::array::from_fn(|leg| g[self.lay.foot_geom[leg]])
+    }
+
+    /// The radius of each foot geom (for ground clearance).
+    pub fn foot_radii(&self) -> [f64; LEGS] {
+        let s = self.data.model().geom_size();
+        std::array::from_fn(|leg| s[self.lay.foot_geom[leg]][0])
+    }
+
     /// Physics substeps per control step.
     pub fn substeps(&self) -> usize {
         self.substeps
@@ -308,12 +328,12 @@ impl Simulator {
             .qvel()
             .iter()
             .enumerate()
-            .find(|(_, v)| !(v.abs() <= lim))
+            .find(|(_, v)| v.is_nan() || v.abs() > lim)
         {
             return Some(format!("blow-up: |qvel[{i}]| = {v:.3e} > {lim}"));
         }
         let z = self.data.qpos()[self.lay.root_qpos + 2];
-        if !(-1.0..=1000.0).contains(&z) {
+        if !(-1.0..=self.cfg.fault_height_limit_m).contains(&z) {
             return Some(format!("blow-up: body height {z:.3e} m"));
         }
         None
@@ -535,5 +555,111 @@ impl Simulator {
         self.trials = s.trials;
         self.faults = s.faults;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PoseHistory;
+
+    /// Wild gait parameters that hit both clamps often: big amplitudes, offsets far outside the
+    /// limits, a different set every cycle.
+    struct Wild(u64);
+    impl Controller for Wild {
+        fn gait_params(&mut self, _h: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
+            for (k, o) in out.iter_mut().enumerate() {
+                // A tiny deterministic LCG; the values only need to be varied.
+                self.0 = self
+                    .0
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (self.0 >> 11) as f64 / (1u64 << 53) as f64;
+                *o = match k % 3 {
+                    0 => 6.0 * u - 3.0,
+                    1 => 2.0 * u,
+                    _ => 6.0 * u - 3.0,
+                };
+            }
+        }
+    }
+
+    #[test]
+    fn every_commanded_angle_respects_the_joint_limits_and_the_rate_limit() {
+        let cfg = SimConfig {
+            trial_steps: 300,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&cfg).unwrap();
+        let rate = 5f64.to_radians();
+        let limits =
+            [[-15.0f64, 15.0], [40.0, 80.0], [-150.0, -105.0]].map(|l| l.map(f64::to_radians));
+        let mut total = (0, 0);
+        for ctrl in [
+            &mut Wild(1) as &mut dyn Controller,
+            &mut crate::tripod_gait(),
+        ] {
+            let mut probe = Vec::new();
+            let r = sim.run_trial_probed(ctrl, &mut probe);
+            assert_eq!(r.fault, None);
+            // 300 steps, 1 read step per 98-step cycle: 4 cycles started, 4 read steps.
+            assert_eq!(probe.len(), 296);
+            for p in &probe {
+                for i in 0..MOTORS {
+                    let [lo, hi] = limits[i % 3];
+                    let (c, m) = (p.commanded[i], p.measured[i]);
+                    assert!(lo <= c && c <= hi, "motor {i}: {c} outside [{lo}, {hi}]");
+                    // The rate limit holds unless the measured angle is itself outside the
+                    // limits (the limit clamp comes last, as in the release).
+                    let outside = (lo - m).max(m - hi).max(0.0);
+                    assert!(
+                        (c - m).abs() <= rate.max(outside) + 1e-12,
+                        "motor {i}: {m} -> {c}"
+                    );
+                }
+            }
+            total.0 += r.rate_clamps;
+            total.1 += r.limit_clamps;
+        }
+        // The wild controller must exercise both clamps, or this test shows nothing.
+        assert!(total.0 > 1000 && total.1 > 1000, "{total:?}");
+    }
+
+    #[test]
+    fn frames_come_once_per_cycle_differenced_over_the_time_between_them() {
+        let cfg = SimConfig {
+            history_frames: 8,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&cfg).unwrap();
+        struct Count(usize);
+        impl Controller for Count {
+            fn gait_params(&mut self, h: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
+                self.0 += 1;
+                // The newest frame is the current pose: the RP femur within its control range.
+                assert!((0.5..1.5).contains(&h.get(0, 3)), "{}", h.get(0, 3));
+                *out = crate::tripod_gait().0;
+            }
+        }
+        let mut c = Count(0);
+        sim.run_trial(&mut c);
+        // 470 = 4·98 + 78: five cycles, five frames.
+        assert_eq!(c.0, 5);
+        sim.run_trial(&mut c);
+        assert_eq!(c.0, 10);
+        // Slot k holds frame 10 − k. Frame 6 (the first of trial 2) came 78 control steps after
+        // frame 5; frame 7 came 98 steps after frame 6.
+        let h = sim.history();
+        for leg in 0..6 {
+            for j in 0..3 {
+                let pos = |slot: usize| h.get(leg, 9 * slot + 3 * j);
+                let vel = |slot: usize| h.get(leg, 9 * slot + 3 * j + 1);
+                let acc = |slot: usize| h.get(leg, 9 * slot + 3 * j + 2);
+                let (dt78, dt98) = (78.0 * 0.032, 98.0 * 0.032);
+                assert!((vel(4) - (pos(4) - pos(5)) / dt78).abs() < 1e-12);
+                assert!((vel(3) - (pos(3) - pos(4)) / dt98).abs() < 1e-12);
+                assert!((acc(3) - (vel(3) - vel(4)) / dt98).abs() < 1e-12);
+            }
+        }
     }
 }

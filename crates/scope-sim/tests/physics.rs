@@ -1,0 +1,308 @@
+//! End-to-end properties of the simulated Mantis (issue 3, "What it must show").
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use scope_sim::mujoco_rs::mujoco_c::_mjtObjBase as Obj;
+use scope_sim::mujoco_rs::prelude::MjModel;
+use scope_sim::{
+    BUILTIN_MODEL_XML, ConstantGait, Controller, GAIT_PARAMS, MOTOR_NAMES, MOTORS, PoseHistory,
+    SimConfig, SimError, SimSnapshot, Simulator, TrialMode, TrialResult, joint_name, tripod_gait,
+};
+
+/// A SCOPE-like stand-in: fresh gait parameters from a seeded rng every cycle (phases in
+/// [-π, π], amplitudes in [0, 0.5], offsets around the middle of each joint's range).
+struct RandomGait(ChaCha8Rng);
+
+impl Controller for RandomGait {
+    fn gait_params(&mut self, _h: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
+        let mid = [0.0, 60f64.to_radians(), (-127.5f64).to_radians()];
+        for i in 0..MOTORS {
+            out[3 * i] = self
+                .0
+                .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            out[3 * i + 1] = self.0.random_range(0.0..0.5);
+            out[3 * i + 2] = mid[i % 3] + self.0.random_range(-0.4..0.4);
+        }
+    }
+}
+
+fn sim(cfg: SimConfig) -> Simulator {
+    Simulator::new(&cfg).expect("the built-in model loads")
+}
+
+#[test]
+fn model_has_18_joints_and_actuators_in_reference_order() {
+    let m = MjModel::from_xml_string(BUILTIN_MODEL_XML).unwrap();
+    let f = m.ffi();
+    assert_eq!(f.nu, 18);
+    assert_eq!(f.njnt, 19); // the free root joint + 18 hinges
+    for (i, name) in MOTOR_NAMES.iter().enumerate() {
+        assert_eq!(m.id_to_name(Obj::mjOBJ_ACTUATOR, i), Some(*name));
+        assert_eq!(
+            m.id_to_name(Obj::mjOBJ_JOINT, i + 1),
+            Some(joint_name(i).as_str())
+        );
+        // The actuator drives its own joint.
+        assert_eq!(m.actuator_trnid()[i][0] as usize, i + 1);
+    }
+    // §7: body 200 kg + 6 legs × (1 + 2 + 2 + 1) kg = 236 kg.
+    assert!(
+        (m.totalmass() - 236.0).abs() < 1e-9,
+        "total mass {}",
+        m.totalmass()
+    );
+    // The Mantis torques are the force limits.
+    let fr = m.actuator_forcerange();
+    for i in 0..MOTORS {
+        let want = [1900.0, 3750.0, 2050.0][i % 3];
+        assert_eq!(fr[i], [-want, want]);
+    }
+}
+
+#[test]
+fn keyframe_rests_on_the_ground_and_holds_still() {
+    let mut s = sim(SimConfig::default());
+    let feet = s.foot_positions();
+    let r = s.foot_radii();
+    for leg in 0..6 {
+        let gap = feet[leg][2] - r[leg];
+        assert!(
+            gap.abs() < 0.01,
+            "leg {leg}: foot bottom {gap} m from the plane"
+        );
+    }
+    // §7: with femur 0.8 and tibia -2.4 the foot's bottom is 0.67 m below the hip = body centre.
+    assert!((s.body_pose().0[2] - 0.6734).abs() < 1e-9);
+    // Hold the keyframe pose for 1 s (31.25 control steps).
+    assert_eq!(s.hold(32), None);
+    let v = s.body_velocity();
+    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    assert!(speed < 0.01, "body still moving at {speed} m/s after 1 s");
+    let (p, _) = s.body_pose();
+    assert!(p[0].abs() < 0.01 && p[1].abs() < 0.01, "body slid to {p:?}");
+    assert!(p[2] > 0.6, "body sagged to {}", p[2]);
+}
+
+#[test]
+fn constant_mid_range_targets_keep_the_body_up_for_30_s() {
+    let mut s = sim(SimConfig::default());
+    let mid: [f64; MOTORS] =
+        std::array::from_fn(|i| [0.0, 60f64.to_radians(), (-127.5f64).to_radians()][i % 3]);
+    // Independent reference: the standing height of that posture from the leg geometry (§7).
+    let (f, t) = (mid[1], mid[1] + mid[2]);
+    let want_z = -(1.5 * f.sin() + 1.6 * t.sin()) + 0.15;
+    let mut g = ConstantGait::hold(&mid);
+    let mut all = Vec::new();
+    for _ in 0..2 {
+        all.push(s.run_trial(&mut g));
+    }
+    for r in &all {
+        assert_eq!(r.fault, None);
+        assert!(!r.tipped_over);
+        assert!(r.height_min_m > 0.25, "body dropped to {}", r.height_min_m);
+        assert!(
+            r.distance_m < 0.05,
+            "standing robot drifted {} m",
+            r.distance_m
+        );
+    }
+    let z = s.body_pose().0[2];
+    // The servo is a spring of P·kv = 2e4 N·m/rad, so the 236 kg body sags a few cm below the
+    // rigid-leg height (Webots' constraint motor would not sag at all).
+    assert!(
+        z < want_z && want_z - z < 0.06,
+        "standing height {z}, rigid geometry says {want_z}"
+    );
+}
+
+#[test]
+fn tripod_walks_at_least_3_m_in_15_s_in_both_modes() {
+    for mode in [TrialMode::Continuous, TrialMode::Reset] {
+        let mut s = sim(SimConfig {
+            mode,
+            ..SimConfig::default()
+        });
+        let r = s.run_trial(&mut tripod_gait());
+        assert_eq!(r.fault, None, "{mode:?}");
+        assert!(!r.tipped_over, "{mode:?}");
+        assert!(
+            r.distance_m >= 3.0,
+            "{mode:?}: tripod walked only {} m",
+            r.distance_m
+        );
+        // Forward = +x.
+        assert!(
+            s.body_pose().0[0] > 3.0,
+            "{mode:?}: walked to {:?}",
+            s.body_pose().0
+        );
+    }
+}
+
+fn run_n(cfg: &SimConfig, n: usize, seed: u64) -> (Vec<TrialResult>, Simulator) {
+    let mut s = sim(cfg.clone());
+    let mut ctrl = RandomGait(ChaCha8Rng::seed_from_u64(seed));
+    let res = (0..n).map(|_| s.run_trial(&mut ctrl)).collect();
+    (res, s)
+}
+
+#[test]
+fn same_inputs_give_bit_identical_trials_and_traces() {
+    let cfg = SimConfig {
+        trial_steps: 200,
+        ..SimConfig::default()
+    };
+    let (a, _) = run_n(&cfg, 2, 7);
+    let (b, _) = run_n(&cfg, 2, 7);
+    assert_eq!(a, b);
+    let (c, _) = run_n(&cfg, 2, 8);
+    assert_ne!(a, c, "a different controller should walk differently");
+    // A traced run is the same physics as an untraced one.
+    let mut s = sim(cfg.clone());
+    let mut ctrl = RandomGait(ChaCha8Rng::seed_from_u64(7));
+    let mut trace = Vec::new();
+    let t: Vec<_> = (0..2)
+        .map(|_| s.run_trial_traced(&mut ctrl, &mut trace))
+        .collect();
+    assert_eq!(t, a);
+    assert_eq!(trace.len(), 400);
+    assert_eq!(trace[399].distance_m, a[1].distance_m);
+}
+
+#[test]
+fn snapshot_restore_mid_run_continues_bit_identically() {
+    let cfg = SimConfig {
+        trial_steps: 200,
+        ..SimConfig::default()
+    };
+    let mut a = sim(cfg.clone());
+    let mut ca = RandomGait(ChaCha8Rng::seed_from_u64(3));
+    let first = a.run_trial(&mut ca);
+    // Through JSON, as a checkpoint file would be.
+    let json = serde_json::to_string(&a.snapshot()).unwrap();
+    let ctrl_state = ca.0.clone();
+    let rest_a: Vec<_> = (0..2).map(|_| a.run_trial(&mut ca)).collect();
+
+    let mut b = sim(cfg);
+    // b has done something else meanwhile; restore must overwrite all of it.
+    b.run_trial(&mut tripod_gait());
+    let snap: SimSnapshot = serde_json::from_str(&json).unwrap();
+    b.restore(&snap).unwrap();
+    assert_eq!(b.history(), &snap.history);
+    let mut cb = RandomGait(ctrl_state);
+    let rest_b: Vec<_> = (0..2).map(|_| b.run_trial(&mut cb)).collect();
+    assert_eq!(rest_a, rest_b);
+    assert_ne!(rest_a[0], first);
+    assert_eq!(a.snapshot(), b.snapshot());
+    assert_eq!(b.trials(), 3);
+
+    // A snapshot of another configuration is refused with a message.
+    let mut c = sim(SimConfig {
+        history_frames: 10,
+        ..SimConfig::default()
+    });
+    let err = c.restore(&snap).unwrap_err().to_string();
+    assert!(err.contains("history"), "{err}");
+}
+
+#[test]
+fn an_injected_blow_up_is_survived_and_counted() {
+    // An absurd actuator gain with no force limit: the motors catapult the robot into the air.
+    let cfg = SimConfig {
+        actuator_kv: Some(1e9),
+        mode: TrialMode::Continuous,
+        ..SimConfig::default()
+    };
+    let mut s = sim(cfg);
+    let r1 = s.run_trial(&mut tripod_gait());
+    assert!(r1.fault.is_some(), "{r1:?}");
+    assert_eq!(r1.distance_m, 0.0);
+    assert_eq!(s.faults(), 1);
+    // Back at the keyframe, finite, and the next trial runs (and faults again).
+    let (p, _) = s.body_pose();
+    assert!((p[2] - 0.6734).abs() < 1e-12 && p[0] == 0.0);
+    let r2 = s.run_trial(&mut tripod_gait());
+    assert!(r2.fault.is_some());
+    assert_eq!(s.faults(), 2);
+    assert_eq!(s.trials(), 2);
+    // The pose history kept its frames through the faults (never cleared).
+    assert!(s.history().as_slice().iter().all(|v| v.is_finite()));
+
+    // A controller that emits NaN is a fault too, and the normal robot then walks on.
+    struct Nan;
+    impl Controller for Nan {
+        fn gait_params(&mut self, _h: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
+            out.fill(f64::NAN);
+        }
+    }
+    let mut s = sim(SimConfig::default());
+    let r = s.run_trial(&mut Nan);
+    assert!(
+        r.fault.as_deref().unwrap_or("").contains("not finite"),
+        "{r:?}"
+    );
+    assert_eq!(s.faults(), 1);
+    let r = s.run_trial(&mut tripod_gait());
+    assert_eq!(r.fault, None);
+    assert!(r.distance_m > 3.0);
+}
+
+fn temp_model(name: &str, xml: &str) -> std::path::PathBuf {
+    let p = std::env::temp_dir().join(format!("scope-sim-test-{}-{name}.xml", std::process::id()));
+    std::fs::write(&p, xml).unwrap();
+    p
+}
+
+#[test]
+fn a_users_model_loads_by_path_and_bad_models_give_one_line_errors() {
+    let good = temp_model("good", BUILTIN_MODEL_XML);
+    let mut s = sim(SimConfig {
+        model: Some(good.clone()),
+        trial_steps: 50,
+        ..SimConfig::default()
+    });
+    let mut b = sim(SimConfig {
+        trial_steps: 50,
+        ..SimConfig::default()
+    });
+    assert_eq!(
+        s.run_trial(&mut tripod_gait()),
+        b.run_trial(&mut tripod_gait())
+    );
+
+    let missing = SimConfig {
+        model: Some("/nonexistent/robot.xml".into()),
+        ..SimConfig::default()
+    };
+    let e = Simulator::new(&missing).err().unwrap();
+    assert!(matches!(e, SimError::ModelLoad { .. }));
+    assert_eq!(
+        e.to_string(),
+        "cannot load the robot model /nonexistent/robot.xml: no such file"
+    );
+
+    let broken = temp_model("broken", "<mujoco><worldbody><body></worldbody></mujoco>");
+    let e = Simulator::new(&SimConfig {
+        model: Some(broken.clone()),
+        ..SimConfig::default()
+    })
+    .err()
+    .unwrap();
+    assert!(matches!(e, SimError::ModelLoad { .. }), "{e}");
+    assert!(!e.to_string().contains('\n'), "{e}");
+
+    let renamed = temp_model(
+        "renamed",
+        &BUILTIN_MODEL_XML.replace("name=\"LMF\"", "name=\"LM_F\""),
+    );
+    let e = Simulator::new(&SimConfig {
+        model: Some(renamed.clone()),
+        ..SimConfig::default()
+    })
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("no actuator named LMF"), "{e}");
+    for p in [good, broken, renamed] {
+        let _ = std::fs::remove_file(p);
+    }
+}
