@@ -51,8 +51,9 @@ fn write_run(root: &Path, method: &str, r: usize, finished: bool, summary_final:
         "method": method, "seed": 100 + r, "generations": GENS,
         "generations_done": if finished { GENS } else { 2 }, "finished": finished,
         "evaluations": rows.len(), "final_mean": final_mean, "best_so_far": best,
-        "best_genome": [0.0, 1.0], "genome_len": genome_len, "evals_per_s": 10.0,
-        "sim_faults": 0, "version": "0.1.0", "config_hash": "abc", "wall_s": 12.0,
+        "best_genome": [0.0, 1.0], "genome_len": genome_len, "best_generation": 1,
+        "sim_faults": 0, "version": "0.1.0", "config_hash": "sha256:abc",
+        "timing": {"evals_per_s": 10.0, "wall_s": 12.0 + r as f64},
     });
     fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
 }
@@ -235,6 +236,7 @@ fn report_numbers_match_the_run_files() {
         );
     }
     assert_eq!(method("scope")["genome_len"][0], 108);
+    assert_eq!(method("scope")["wall_s_mean"], 13.0); // timing.wall_s of runs 0, 1, 2
     assert_eq!(method("raw")["genome_len"][0], 5400);
 
     // Comparisons: scope vs raw and topk vs raw (every method against raw).

@@ -31,8 +31,19 @@ pub struct SummaryFile {
     pub best_so_far: Option<f64>,
     /// Genes per chromosome.
     pub genome_len: Option<usize>,
-    /// Wall-clock seconds.
+    /// Wall-clock seconds (design.md lists it at the top level).
     pub wall_s: Option<f64>,
+    /// Wall-clock numbers, where `scope evolve` writes them (`timing.wall_s`).
+    pub timing: Option<TimingFile>,
+}
+
+/// The `timing` object of `summary.json`.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct TimingFile {
+    /// Wall time spent evaluating (s).
+    pub wall_s: Option<f64>,
+    /// Evaluations per second.
+    pub evals_per_s: Option<f64>,
 }
 
 /// One usable (finished) run.
@@ -245,7 +256,9 @@ pub fn load_run(dir: &Path, index: u64) -> Result<(RunData, Vec<String>), String
             final_mean,
             best_so_far: best,
             evaluations,
-            wall_s: summary.wall_s,
+            wall_s: summary
+                .wall_s
+                .or(summary.timing.as_ref().and_then(|t| t.wall_s)),
         },
         warnings,
     ))
