@@ -118,7 +118,9 @@ try {
   check("no console errors after interaction", consoleErrors.length === 0, consoleErrors.join(" | "));
 
   if (shotDir) {
-    await scrubTo(Math.floor(maxFrame * 0.45));
+    // The README's picture: a small viewport keeps the PNG under 200 kB.
+    await page.setViewportSize({ width: 960, height: 540 });
+    await scrubTo(Math.min(240, maxFrame));
     writeFileSync(join(shotDir, "replay.png"), await page.screenshot({ type: "png" }));
     console.log(`screenshot written to ${join(shotDir, "replay.png")}`);
   }

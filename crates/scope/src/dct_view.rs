@@ -180,7 +180,7 @@ pub fn write_pngs(
         let path = out_dir.join(name);
         let tmp = out_dir.join(format!(".{name}.tmp.png"));
         let drawn = match name {
-            "pose-history.png" => draw_png(&tmp, (1100, 420), |a| draw_pose(a, view, subtitle)),
+            "pose-history.png" => draw_png(&tmp, (1100, 620), |a| draw_pose(a, view, subtitle)),
             "dct-magnitude.png" => draw_png(&tmp, (1100, 620), |a| draw_dct(a, view, subtitle)),
             _ => draw_png(&tmp, (900, 520), |a| draw_energy(a, view, subtitle)),
         };
@@ -355,12 +355,27 @@ fn draw_pose(root: &Area, v: &DctView, subtitle: &str) -> DrawResult {
     let legs: Vec<String> = (0..v.n)
         .map(|r| LEG_NAMES.get(r).copied().unwrap_or("?").to_owned())
         .collect();
+    let (top, bottom) = left.split_vertically(root.dim_in_pixel().1 / 2);
     heat_map(
-        &left,
+        &top,
         &caption,
         v.n,
         v.m,
         "column of X (9 per frame; frame 0 = newest)",
+        &legs,
+        &colour,
+        None,
+    )?;
+    let zoom = (5 * FRAME_COLS).min(v.m);
+    heat_map(
+        &bottom,
+        &format!(
+            "zoom: the newest {} frames (columns 0..{zoom})",
+            zoom / FRAME_COLS
+        ),
+        v.n,
+        zoom,
+        "column of X: per frame coxa pos, vel, acc | femur pos, vel, acc | tibia pos, vel, acc",
         &legs,
         &colour,
         None,

@@ -90,12 +90,9 @@ fn page_is_self_contained_small_and_round_trips_the_trace() {
             ));
         }
         for (k, p) in row.points.iter().enumerate() {
-            for a in 0..3 {
-                assert!(close(
-                    d.points[72 * i + 3 * k + a],
-                    p[a],
-                    replay::POSITION_DECIMALS
-                ));
+            for (a, &x) in p.iter().enumerate() {
+                let embedded = d.points[72 * i + 3 * k + a];
+                assert!(close(embedded, x, replay::POSITION_DECIMALS));
             }
         }
         for (l, &c) in row.contact.iter().enumerate() {

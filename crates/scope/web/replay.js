@@ -64,7 +64,7 @@
   }
 
   // ---- camera ----
-  const cam = { az: -2.2, el: 0.45, dist: 11, fovY: 0.9, near: 0.1 };
+  const cam = { az: -2.2, el: 0.42, dist: 9.5, fovY: 0.9, near: 0.1 };
   let view = null; // { eye, r, u, f, F, cx, cy } for the frame being drawn
 
   function setupView(frame, wallS) {
@@ -144,7 +144,7 @@
   // ---- drawing ----
   function drawGround() {
     const t = view.target;
-    const R = 24;
+    const R = 14;
     const gx = Math.round(t[0]), gy = Math.round(t[1]);
     ctx.lineCap = "butt";
     for (let k = -R; k <= R; k++) {
@@ -328,10 +328,7 @@
 
   function render(wallS) {
     const w = canvas.width, h = canvas.height;
-    const sky = ctx.createLinearGradient(0, 0, 0, h);
-    sky.addColorStop(0, "#c9d6e4");
-    sky.addColorStop(1, "#eef2f6");
-    ctx.fillStyle = sky;
+    ctx.fillStyle = "#e6ebf1"; // flat: cheap to draw and keeps screenshots small
     ctx.fillRect(0, 0, w, h);
     if (N === 0) {
       ctx.fillStyle = "#1d2430";
