@@ -1,10 +1,228 @@
-//! `scope simulate` (not implemented yet).
+//! `scope simulate`: run one controller on the simulated hexapod and print a JSON summary.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use scope_sim::{
+    ConstantGait, Controller, GAIT_PARAMS, MOTORS, SimConfig, Simulator, TraceRow, TrialMode,
+    TrialResult,
+};
+use serde_json::{Value, json};
+
+/// A built-in open-loop gait.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gait {
+    /// Alternating tripods (RP RA LM / RM LP LA): walks forward, for sanity checks.
+    Tripod,
+    /// Every joint held at the middle of its control range: stands still.
+    Stand,
+}
+
+/// Where the controller comes from (exactly one).
+#[derive(clap::Args, Debug)]
+#[group(required = true, multiple = false)]
+pub struct SourceArgs {
+    /// A built-in open-loop gait.
+    #[arg(long, value_enum)]
+    gait: Option<Gait>,
+    /// A JSON file with the 54 gait parameters (phase, amplitude, offset for each motor in the
+    /// order RPC RPF RPT … LAT), as an array or as an object with a "params" array.
+    #[arg(long, value_name = "P.json")]
+    params: Option<PathBuf>,
+}
 
 /// Arguments of `scope simulate`.
-#[derive(clap::Args)]
-pub struct Args {}
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    source: SourceArgs,
+    /// Trials (15 s fitness evaluations) to run one after the other.
+    #[arg(long, default_value_t = 1)]
+    trials: u64,
+    /// continuous = the paper's (the robot is never reset between trials); reset = every trial
+    /// from the initial pose. Default: the config's (continuous).
+    #[arg(long, value_enum)]
+    mode: Option<ModeArg>,
+    /// Write the body pose, joint angles, leg points and contacts of every control step as CSV.
+    #[arg(long, value_name = "T.csv")]
+    trace: Option<PathBuf>,
+    /// An experiment config (TOML); its [sim] table is used.
+    #[arg(long, value_name = "F.toml", conflicts_with = "preset")]
+    config: Option<PathBuf>,
+    /// A built-in preset (paper, quick); its [sim] table is used.
+    #[arg(long, value_name = "NAME")]
+    preset: Option<String>,
+    /// Override sim.physics_dt_s (the physics substep, must divide the 32 ms control step).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    physics_dt: Option<f64>,
+    /// Override sim.model: your own hexapod MJCF (see assets/mantis.xml for the conventions).
+    #[arg(long, value_name = "MODEL.xml")]
+    model: Option<PathBuf>,
+}
+
+/// `--mode` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeArg {
+    /// The robot is placed once and never reset between trials.
+    Continuous,
+    /// Every trial starts from the initial pose.
+    Reset,
+}
+
+/// The controller to run, resolved from the arguments. (`--genome G.json` will add a variant
+/// holding a policy of the `scope` library.)
+enum Source {
+    Builtin(Gait),
+    Params(PathBuf, Box<[f64; GAIT_PARAMS]>),
+}
+
+impl Source {
+    fn from_args(a: &SourceArgs) -> anyhow::Result<Source> {
+        match (&a.gait, &a.params) {
+            (Some(g), None) => Ok(Source::Builtin(*g)),
+            (None, Some(p)) => Ok(Source::Params(p.clone(), Box::new(read_params(p)?))),
+            // clap's group makes exactly one of them present.
+            _ => bail!("give exactly one of --gait or --params"),
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Source::Builtin(Gait::Tripod) => "gait tripod".into(),
+            Source::Builtin(Gait::Stand) => "gait stand".into(),
+            Source::Params(p, _) => format!("params {}", p.display()),
+        }
+    }
+
+    fn controller(&self) -> Box<dyn Controller> {
+        match self {
+            Source::Builtin(Gait::Tripod) => Box::new(scope_sim::tripod_gait()),
+            Source::Builtin(Gait::Stand) => {
+                let mid = [0.0, 60f64.to_radians(), (-127.5f64).to_radians()];
+                let angles: [f64; MOTORS] = std::array::from_fn(|i| mid[i % 3]);
+                Box::new(ConstantGait::hold(&angles))
+            }
+            Source::Params(_, p) => Box::new(ConstantGait(**p)),
+        }
+    }
+}
+
+/// Reads 54 gait parameters from a JSON array, or from an object's "params" array.
+pub fn read_params(path: &Path) -> anyhow::Result<[f64; GAIT_PARAMS]> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {name}"))?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| {
+        anyhow::anyhow!("{name}: not valid JSON ({e}); expected an array of {GAIT_PARAMS} numbers")
+    })?;
+    let arr = match &v {
+        Value::Array(a) => a,
+        Value::Object(o) => match o.get("params") {
+            Some(Value::Array(a)) => a,
+            _ => bail!("{name}: the object has no \"params\" array of {GAIT_PARAMS} numbers"),
+        },
+        _ => {
+            bail!("{name}: expected an array of {GAIT_PARAMS} numbers or an object with \"params\"")
+        }
+    };
+    if arr.len() != GAIT_PARAMS {
+        bail!(
+            "{name}: params has {} values, expected {GAIT_PARAMS} (phase, amplitude, offset for each of the {MOTORS} motors)",
+            arr.len()
+        );
+    }
+    let mut out = [0.0; GAIT_PARAMS];
+    for (k, x) in arr.iter().enumerate() {
+        out[k] = x
+            .as_f64()
+            .with_context(|| format!("{name}: params[{k}] = {x} is not a number"))?;
+    }
+    Ok(out)
+}
+
+fn sim_config(a: &Args) -> anyhow::Result<SimConfig> {
+    let mut cfg = if let Some(path) = &a.config {
+        scope::config::Config::from_file(path)?.sim
+    } else if let Some(name) = &a.preset {
+        scope::config::Config::preset(name)?.sim
+    } else {
+        SimConfig::default()
+    };
+    if let Some(m) = a.mode {
+        cfg.mode = match m {
+            ModeArg::Continuous => TrialMode::Continuous,
+            ModeArg::Reset => TrialMode::Reset,
+        };
+    }
+    if let Some(dt) = a.physics_dt {
+        cfg.physics_dt_s = dt;
+    }
+    if let Some(m) = &a.model {
+        cfg.model = Some(m.clone());
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
 
 /// Runs `scope simulate`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`scope simulate` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.trials == 0 || args.trials > 1_000_000 {
+        bail!("--trials = {}: must be in 1..=1000000", args.trials);
+    }
+    let source = Source::from_args(&args.source)?;
+    let cfg = sim_config(&args)?;
+    let mut sim = Simulator::new(&cfg)?;
+    let mut ctrl = source.controller();
+    let mut trace: Vec<TraceRow> = Vec::new();
+    let mut results: Vec<TrialResult> = Vec::new();
+    let t0 = Instant::now();
+    for _ in 0..args.trials {
+        let r = if args.trace.is_some() {
+            sim.run_trial_traced(&mut ctrl, &mut trace)
+        } else {
+            sim.run_trial(&mut ctrl)
+        };
+        results.push(r);
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    if let Some(path) = &args.trace {
+        let mut buf = Vec::new();
+        scope_sim::write_trace_csv(&mut buf, &trace)?;
+        scope::io::write_atomic(path, &buf)
+            .with_context(|| format!("cannot write the trace {}", path.display()))?;
+    }
+    let n = results.len() as f64;
+    let dist: Vec<f64> = results.iter().map(|r| r.distance_m).collect();
+    let sim_s = args.trials as f64 * cfg.trial_steps as f64 * cfg.control_dt_s;
+    let summary = json!({
+        "source": source.describe(),
+        "mode": match cfg.mode { TrialMode::Continuous => "continuous", TrialMode::Reset => "reset" },
+        "model": cfg.model.as_ref().map_or("built-in".to_string(), |p| p.display().to_string()),
+        "physics_dt_s": cfg.effective_physics_dt_s(),
+        "substeps": cfg.substeps(),
+        "trial_s": cfg.trial_steps as f64 * cfg.control_dt_s,
+        "trials": results.iter().enumerate().map(|(i, r)| {
+            let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
+            if let Value::Object(o) = &mut v {
+                o.insert("trial".into(), json!(i));
+            }
+            v
+        }).collect::<Vec<_>>(),
+        "total": {
+            "trials": args.trials,
+            "distance_m_sum": dist.iter().sum::<f64>(),
+            "distance_m_mean": dist.iter().sum::<f64>() / n,
+            "distance_m_max": dist.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            "faults": sim.faults(),
+            "tipped_over": results.iter().filter(|r| r.tipped_over).count(),
+            "rate_clamps": results.iter().map(|r| r.rate_clamps).sum::<u64>(),
+            "limit_clamps": results.iter().map(|r| r.limit_clamps).sum::<u64>(),
+            "simulated_s": sim_s,
+            "wall_s": wall_s,
+            "real_time_factor": if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
+        },
+        "trace": args.trace.as_ref().map(|p| p.display().to_string()),
+    });
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
 }

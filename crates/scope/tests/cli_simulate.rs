@@ -1,0 +1,114 @@
+//! `scope simulate` as a user runs it.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn scope_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_scope"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+fn ok_json(out: &std::process::Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn tripod_walks_from_any_directory_and_params_reproduce_it() {
+    // Another directory: the binary must find libmujoco (rpath) and its built-in model.
+    let dir = tempfile::tempdir().unwrap();
+    let v = ok_json(&scope_in(
+        dir.path(),
+        &["simulate", "--gait", "tripod", "--mode", "reset"],
+    ));
+    assert_eq!(v["mode"], "reset");
+    assert_eq!(v["substeps"], 2);
+    let d = v["trials"][0]["distance_m"].as_f64().unwrap();
+    assert!(d > 3.0, "{v}");
+    assert_eq!(v["total"]["faults"], 0);
+
+    // The same 54 numbers from a file (object form) give the same trial, bit for bit.
+    let p = dir.path().join("p.json");
+    let params = scope_sim::tripod_gait().0.to_vec();
+    std::fs::write(&p, serde_json::json!({ "params": params }).to_string()).unwrap();
+    let w = ok_json(&scope_in(
+        dir.path(),
+        &["simulate", "--params", "p.json", "--mode", "reset"],
+    ));
+    assert_eq!(w["trials"][0], v["trials"][0]);
+    assert_eq!(w["source"], "params p.json");
+}
+
+#[test]
+fn trace_has_one_row_per_control_step_and_matches_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = scope_in(
+        dir.path(),
+        &[
+            "simulate", "--gait", "stand", "--trials", "2", "--trace", "t.csv",
+        ],
+    );
+    let v = ok_json(&out);
+    let rows =
+        scope_sim::read_trace_csv(std::fs::File::open(dir.path().join("t.csv")).unwrap()).unwrap();
+    assert_eq!(rows.len(), 2 * 470);
+    assert_eq!(rows[470].trial, 1);
+    assert_eq!(rows[470].step, 0);
+    assert_eq!(
+        rows[939].distance_m,
+        v["trials"][1]["distance_m"].as_f64().unwrap()
+    );
+    // Standing still: all feet down at the end, body up.
+    assert!(rows[939].contact.iter().all(|&c| c));
+    assert!(rows[939].body_pos[2] > 0.25);
+    let text = std::fs::read_to_string(dir.path().join("t.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(header, scope_sim::trace_header().join(","));
+}
+
+#[test]
+fn bad_inputs_give_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("short.json"), "[1, 2, 3]").unwrap();
+    std::fs::write(dir.path().join("bad.json"), "{\"params\": 5}").unwrap();
+    for (args, want) in [
+        (
+            vec!["simulate", "--params", "short.json"],
+            "short.json: params has 3 values, expected 54",
+        ),
+        (
+            vec!["simulate", "--params", "bad.json"],
+            "no \"params\" array",
+        ),
+        (
+            vec!["simulate", "--params", "missing.json"],
+            "cannot read missing.json",
+        ),
+        (
+            vec!["simulate", "--gait", "tripod", "--physics-dt", "-1"],
+            "sim.physics_dt_s = -1: must be > 0",
+        ),
+        (
+            vec!["simulate", "--gait", "tripod", "--model", "robot.xml"],
+            "cannot load the robot model robot.xml: no such file",
+        ),
+        (
+            vec!["simulate", "--gait", "tripod", "--trials", "0"],
+            "--trials = 0",
+        ),
+    ] {
+        let out = scope_in(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}
