@@ -43,12 +43,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for c in &rep.comparisons {
         let mw = &c.best_so_far.mann_whitney;
         println!(
-            "{} > {} (best so far): U = {}, p = {:.3e} ({})",
-            c.a, c.b, mw.u, mw.p, mw.method
+            "{} > {} (best so far): U = {}, p = {} ({})",
+            c.a,
+            c.b,
+            mw.u,
+            report::fmt_p(mw.p),
+            mw.method
         );
     }
     for s in &rep.skipped {
         println!("skipped {}: {}", s.path, s.reason);
+    }
+    for w in &rep.warnings {
+        eprintln!("warning: {w}");
     }
     let mut written = vec![files.markdown, files.stats];
     written.extend(files.svg);

@@ -11,7 +11,7 @@ fn m(x: f64) -> String {
 }
 
 /// A p-value: four decimals, or two significant digits in scientific notation below 0.001.
-pub(crate) fn fmt_p(p: f64) -> String {
+pub fn fmt_p(p: f64) -> String {
     if p >= 0.001 {
         format!("{p:.4}")
     } else {
@@ -295,8 +295,9 @@ fn paper_section(out: &mut String, report: &Report) {
     );
 }
 
-/// Renders `report.md`. `with_plot`: whether `curves.png` / `curves.svg` were written.
-pub fn render_markdown(report: &Report, with_plot: bool) -> String {
+/// Renders `report.md`. `image`: the curve plot to embed (`curves.png`, or `curves.svg` if the
+/// PNG could not be drawn), `None` if there is no curve.
+pub fn render_markdown(report: &Report, image: Option<&str>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# SCOPE experiment report\n");
     let _ = writeln!(
@@ -368,8 +369,8 @@ pub fn render_markdown(report: &Report, with_plot: bool) -> String {
     }
 
     let _ = writeln!(out, "## Fitness curves\n");
-    if with_plot {
-        let _ = writeln!(out, "![Fitness curves](curves.png)\n");
+    if let Some(image) = image {
+        let _ = writeln!(out, "![Fitness curves]({image})\n");
         let _ = writeln!(
             out,
             "Mean over runs of the per-generation average fitness (generation 0: the initial \
@@ -382,7 +383,7 @@ pub fn render_markdown(report: &Report, with_plot: bool) -> String {
             }
         );
     } else {
-        let _ = writeln!(out, "No usable run, no curves.\n");
+        let _ = writeln!(out, "No plot (see the warnings above).\n");
     }
     let _ = writeln!(
         out,

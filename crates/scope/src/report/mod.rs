@@ -34,7 +34,7 @@ pub use load::{
     MethodRuns, RunData, RunTree, Skipped, SummaryFile, load_run, load_tree, method_order,
     read_curve,
 };
-pub use markdown::render_markdown;
+pub use markdown::{fmt_p, render_markdown};
 
 /// The name of the replay page of a method's best genome, looked for in `DIR/<method>/`.
 pub const REPLAY_FILE: &str = "best-replay.html";
@@ -508,7 +508,7 @@ pub fn write_report(
     opts: &ReportOptions,
 ) -> Result<(Report, ReportFiles), ReportError> {
     let tree = load_tree(dir)?;
-    let report = analyse(&tree, opts)?;
+    let mut report = analyse(&tree, opts)?;
     let io_err = |path: &Path| {
         let path = path.display().to_string();
         move |source| ReportError::Io { path, source }
@@ -517,20 +517,34 @@ pub fn write_report(
     let (mut svg, mut png) = (None, None);
     if !series.is_empty() {
         let title = "Fitness over generations (mean over runs)";
+        // Text layout needs a system font (fontconfig's sans-serif, on Debian
+        // fonts-dejavu-core), for the SVG too; without one the report is still written, with a
+        // warning instead of the plot.
         let svg_path = dir.join("curves.svg");
-        let text = plots::curves_svg(title, &series, &reference)?;
-        crate::io::write_atomic(&svg_path, text.as_bytes()).map_err(io_err(&svg_path))?;
+        match plots::curves_svg(title, &series, &reference) {
+            Ok(text) => {
+                crate::io::write_atomic(&svg_path, text.as_bytes()).map_err(io_err(&svg_path))?;
+                svg = Some(svg_path);
+            }
+            Err(e) => report.warnings.push(format!("curves.svg not written: {e}")),
+        }
         let png_path = dir.join("curves.png");
-        plots::write_curves_png(&png_path, title, &series, &reference)?;
-        svg = Some(svg_path);
-        png = Some(png_path);
+        match plots::write_curves_png(&png_path, title, &series, &reference) {
+            Ok(()) => png = Some(png_path),
+            Err(e) => report.warnings.push(format!("curves.png not written: {e}")),
+        }
     }
     let stats_path = dir.join("stats.json");
     let mut json = serde_json::to_string_pretty(&report)?;
     json.push('\n');
     crate::io::write_atomic(&stats_path, json.as_bytes()).map_err(io_err(&stats_path))?;
     let md_path = dir.join("report.md");
-    let md = render_markdown(&report, png.is_some());
+    let image = match (&png, &svg) {
+        (Some(_), _) => Some("curves.png"),
+        (None, Some(_)) => Some("curves.svg"),
+        (None, None) => None,
+    };
+    let md = render_markdown(&report, image);
     crate::io::write_atomic(&md_path, md.as_bytes()).map_err(io_err(&md_path))?;
     Ok((
         report,
