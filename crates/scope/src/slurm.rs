@@ -1,1 +1,677 @@
-//! placeholder (work in progress).
+//! Slurm job arrays for the paper's many runs: one array task per (method, run index).
+//!
+//! [`ArrayJob::write`] turns a resolved config and the run layout of [`crate::compare`] into a
+//! self-contained folder:
+//!
+//! | file | content |
+//! |---|---|
+//! | `DIR/scope.sbatch` | the batch script (`sbatch DIR/scope.sbatch`) |
+//! | `DIR/config.toml` | the resolved config every task starts from |
+//! | `DIR/compare.toml` | the same [`CompareSpec`] `scope compare` writes, so `scope status`, `scope report` and `scope compare` read the tree as theirs |
+//! | `DIR/logs/` | one log per run (`<method>-run-<i>.log`, appended across requeues) |
+//!
+//! **Task id → run.** With methods `M[0..m]` and `N` runs per method, array task `t`
+//! (`0 ≤ t < m·N`) is run `i = t mod N` of method `M[⌊t / N⌋]`, with seed
+//! [`compare::run_seed`]`(seed_base, i)` = `seed_base + i` and folder `DIR/<method>/run-<i>/`,
+//! exactly the seed and folder `scope compare` gives that run, so cluster and workstation results
+//! are interchangeable.
+//!
+//! **Time limits and preemption.** The script asks Slurm for `SIGUSR1` `signal_secs` before the
+//! time limit, sent to the batch shell only (`--signal=B:USR1@S`). The shell runs `scope evolve`
+//! in the background, forwards the signal to it (bash `trap` + `wait`), `scope evolve` writes its
+//! checkpoint and exits with [`crate::EXIT_CHECKPOINTED`] (75), and the script requeues its own
+//! task (`scontrol requeue <array job>_<task>`, allowed by `--requeue`). The requeued task starts
+//! `scope evolve --resume`, which continues from the checkpoint; the final files equal an
+//! uninterrupted run's.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::compare::{self, CompareSpec};
+use crate::config::{Config, Method};
+use crate::io::write_atomic;
+
+/// Name of the batch script inside the output folder.
+pub const SBATCH_FILE: &str = "scope.sbatch";
+/// Name of the resolved config inside the output folder.
+pub const CONFIG_FILE: &str = "config.toml";
+/// Name of the compare spec inside the output folder (shared with `scope compare`).
+pub const SPEC_FILE: &str = "compare.toml";
+/// Folder of the per-run logs inside the output folder.
+pub const LOG_DIR: &str = "logs";
+/// Slurm's largest warning-signal offset (`--signal=…@secs` is a 16-bit field).
+pub const MAX_SIGNAL_SECS: u64 = 65_535;
+/// Slurm's default `MaxArraySize`: array indices must be below it unless the site raised it.
+pub const DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
+
+/// Why an array job could not be written or submitted.
+#[derive(Debug, thiserror::Error)]
+pub enum SlurmError {
+    /// An option holds a value outside its allowed range.
+    #[error("{field} = {value}: {allowed}")]
+    Invalid {
+        /// The option, e.g. `--time`.
+        field: String,
+        /// The offending value, as given.
+        value: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+    /// A file or folder could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// `sbatch` could not be run or refused the script.
+    #[error("sbatch: {0}")]
+    Submit(String),
+}
+
+fn invalid(field: &str, value: impl fmt::Display, allowed: &str) -> SlurmError {
+    let value = value.to_string();
+    // Keep the message on one line even when the value holds a newline.
+    let value = if value.chars().any(char::is_control) {
+        value.escape_debug().to_string()
+    } else {
+        value
+    };
+    SlurmError::Invalid {
+        field: field.into(),
+        value,
+        allowed: allowed.into(),
+    }
+}
+
+/// A Slurm time limit, whole seconds. Parsed from `HH:MM:SS` or `D-HH:MM:SS` (hours may exceed
+/// 23 in the first form, minutes and seconds are 0..=59); written back as `D-HH:MM:SS` or
+/// `HH:MM:SS`, which every Slurm version accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct TimeLimit {
+    secs: u64,
+}
+
+impl TimeLimit {
+    /// A time limit of `secs` seconds (at least 1 minute: Slurm counts limits in minutes).
+    pub fn from_secs(secs: u64) -> Result<TimeLimit, SlurmError> {
+        if secs < 60 {
+            return Err(invalid(
+                "--time",
+                format!("{secs} s"),
+                "must be at least 00:01:00 (Slurm counts time limits in minutes)",
+            ));
+        }
+        Ok(TimeLimit { secs })
+    }
+
+    /// Parses `HH:MM:SS` or `D-HH:MM:SS`.
+    pub fn parse(s: &str) -> Result<TimeLimit, SlurmError> {
+        let bad = || {
+            invalid(
+                "--time",
+                s,
+                "expected HH:MM:SS or D-HH:MM:SS (minutes and seconds 00-59), e.g. 24:00:00",
+            )
+        };
+        let (days, hms) = match s.split_once('-') {
+            Some((d, rest)) => (number(d).ok_or_else(bad)?, rest),
+            None => (0, s),
+        };
+        let parts: Vec<&str> = hms.split(':').collect();
+        let [h, m, sec] = parts.as_slice() else {
+            return Err(bad());
+        };
+        let (h, m, sec) = (
+            number(h).ok_or_else(bad)?,
+            number(m).ok_or_else(bad)?,
+            number(sec).ok_or_else(bad)?,
+        );
+        if m > 59 || sec > 59 || (days > 0 && h > 23) {
+            return Err(bad());
+        }
+        let secs = days
+            .checked_mul(86_400)
+            .and_then(|d| d.checked_add(h.checked_mul(3600)?))
+            .and_then(|t| t.checked_add(m * 60 + sec))
+            .ok_or_else(bad)?;
+        TimeLimit::from_secs(secs)
+    }
+
+    /// The limit in seconds.
+    pub fn secs(self) -> u64 {
+        self.secs
+    }
+}
+
+/// A non-negative decimal integer of at most 9 digits (no sign, no spaces).
+fn number(s: &str) -> Option<u64> {
+    if s.is_empty() || s.len() > 9 || !s.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    s.parse().ok()
+}
+
+impl fmt::Display for TimeLimit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (d, rest) = (self.secs / 86_400, self.secs % 86_400);
+        let (h, m, s) = (rest / 3600, rest % 3600 / 60, rest % 60);
+        if d > 0 {
+            write!(f, "{d}-{h:02}:{m:02}:{s:02}")
+        } else {
+            write!(f, "{h:02}:{m:02}:{s:02}")
+        }
+    }
+}
+
+/// One array task: which run it does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    /// `SLURM_ARRAY_TASK_ID`.
+    pub id: usize,
+    /// Method of the run.
+    pub method: Method,
+    /// Run index within the method (0-based).
+    pub index: usize,
+    /// Seed of the run: `seed_base + index`.
+    pub seed: u64,
+    /// Run folder: `DIR/<method>/run-<index>`.
+    pub dir: PathBuf,
+}
+
+/// Everything a job array needs; [`ArrayJob::write`] turns it into files.
+#[derive(Clone, Debug)]
+pub struct ArrayJob {
+    /// Methods, in task order (tasks `k·N .. (k+1)·N` are method `k`).
+    pub methods: Vec<Method>,
+    /// Runs per method (`N` ≥ 1).
+    pub runs: usize,
+    /// Seed of run 0; run `i` uses `seed_base + i`.
+    pub seed_base: u64,
+    /// The resolved config every run starts from (`run.method` and `run.seed` are set per task).
+    pub config: Config,
+    /// The output folder, absolute (the batch script runs from anywhere).
+    pub out_dir: PathBuf,
+    /// The `scope` executable the tasks call, absolute.
+    pub scope_bin: PathBuf,
+    /// `--partition`, if any.
+    pub partition: Option<String>,
+    /// `--time` of each task (each requeue gets a fresh one).
+    pub time_limit: TimeLimit,
+    /// `--cpus-per-task` (also the task's `RAYON_NUM_THREADS`).
+    pub cpus_per_task: u32,
+    /// At most this many tasks running at once (`--array=…%K`).
+    pub max_running: Option<usize>,
+    /// Seconds before the time limit at which Slurm sends SIGUSR1.
+    pub signal_secs: u64,
+    /// `--job-name`.
+    pub job_name: String,
+}
+
+/// What [`ArrayJob::write`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// The batch script.
+    pub sbatch: PathBuf,
+    /// The resolved config.
+    pub config: PathBuf,
+    /// The compare spec.
+    pub spec: PathBuf,
+}
+
+/// Characters allowed in names that go onto `#SBATCH` lines unquoted.
+fn is_token(s: &str) -> bool {
+    !s.is_empty()
+        && s.bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"_.,-+".contains(&b))
+}
+
+/// `s` as one single-quoted bash word (`'` becomes `'\''`).
+fn sh_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+impl ArrayJob {
+    /// Checks every option; the first problem is returned naming the option, its value and what
+    /// is allowed.
+    pub fn validate(&self) -> Result<(), SlurmError> {
+        if self.methods.is_empty() {
+            return Err(invalid("--methods", "", "give at least one of scope, raw"));
+        }
+        for (i, m) in self.methods.iter().enumerate() {
+            if self.methods[..i].contains(m) {
+                return Err(invalid("--methods", m, "each method may appear only once"));
+            }
+        }
+        if self.runs == 0 {
+            return Err(invalid("--runs", 0, "must be at least 1"));
+        }
+        if self.cpus_per_task == 0 {
+            return Err(invalid("--cpus-per-task", 0, "must be at least 1"));
+        }
+        if self.max_running == Some(0) {
+            return Err(invalid("--max-running", 0, "must be at least 1"));
+        }
+        if self.signal_secs == 0 || self.signal_secs > MAX_SIGNAL_SECS {
+            return Err(invalid(
+                "--signal-secs",
+                self.signal_secs,
+                &format!("must be 1..={MAX_SIGNAL_SECS}"),
+            ));
+        }
+        if self.signal_secs >= self.time_limit.secs() {
+            return Err(invalid(
+                "--signal-secs",
+                self.signal_secs,
+                &format!(
+                    "must be less than the time limit ({} = {} s)",
+                    self.time_limit,
+                    self.time_limit.secs()
+                ),
+            ));
+        }
+        if let Some(p) = &self.partition
+            && !is_token(p)
+        {
+            return Err(invalid(
+                "--partition",
+                p,
+                "letters, digits and _ . , - + only",
+            ));
+        }
+        if !is_token(&self.job_name) {
+            return Err(invalid(
+                "--job-name",
+                &self.job_name,
+                "letters, digits and _ . , - + only",
+            ));
+        }
+        let out = self.out_dir.to_string_lossy();
+        if !self.out_dir.is_absolute() {
+            return Err(invalid("--out", out, "must be an absolute path"));
+        }
+        if out
+            .chars()
+            .any(|c| c.is_whitespace() || "%'\"\\$`".contains(c))
+        {
+            return Err(invalid(
+                "--out",
+                out,
+                "may not contain spaces, quotes, %, $, ` or \\ (it goes onto #SBATCH lines)",
+            ));
+        }
+        if !self.scope_bin.is_absolute() || self.scope_bin.to_string_lossy().contains('\n') {
+            return Err(invalid(
+                "--scope-bin",
+                self.scope_bin.display(),
+                "must be an absolute path to the scope executable",
+            ));
+        }
+        if self
+            .runs
+            .checked_mul(self.methods.len())
+            .is_none_or(|n| n > u32::MAX as usize)
+        {
+            return Err(invalid("--runs", self.runs, "too many tasks for one array"));
+        }
+        Ok(())
+    }
+
+    /// Number of array tasks: methods × runs.
+    pub fn task_count(&self) -> usize {
+        self.methods.len() * self.runs
+    }
+
+    /// The run array task `id` does: run `id mod N` of method `⌊id / N⌋`; `None` past the end.
+    pub fn task(&self, id: usize) -> Option<Task> {
+        if self.runs == 0 || id >= self.task_count() {
+            return None;
+        }
+        let method = self.methods[id / self.runs];
+        let index = id % self.runs;
+        Some(Task {
+            id,
+            method,
+            index,
+            seed: compare::run_seed(self.seed_base, index),
+            dir: compare::run_dir(&self.out_dir, method, index),
+        })
+    }
+
+    /// Every task, in id order.
+    pub fn tasks(&self) -> Vec<Task> {
+        (0..self.task_count())
+            .filter_map(|i| self.task(i))
+            .collect()
+    }
+
+    /// The `--array` value: `0-(m·N−1)`, with `%K` when `max_running` is set.
+    pub fn array_spec(&self) -> String {
+        let last = self.task_count().saturating_sub(1);
+        match self.max_running {
+            Some(k) => format!("0-{last}%{k}"),
+            None => format!("0-{last}"),
+        }
+    }
+
+    /// The spec `scope compare` would write for the same runs.
+    pub fn compare_spec(&self) -> CompareSpec {
+        CompareSpec {
+            methods: self.methods.clone(),
+            runs: self.runs,
+            seed_base: self.seed_base,
+            config: self.config.clone(),
+        }
+    }
+
+    /// The batch script. Self-contained: absolute paths to the executable, the config and the
+    /// run folders; the seed table is written out so no 64-bit arithmetic happens in bash.
+    pub fn sbatch_script(&self) -> String {
+        let out = self.out_dir.to_string_lossy();
+        let n = self.runs;
+        let mut s = String::new();
+        let mut line = |l: &str| {
+            s.push_str(l);
+            s.push('\n');
+        };
+        line("#!/bin/bash");
+        line(&format!(
+            "# Written by `scope slurm` (scope {}). Submit with:  sbatch {out}/{SBATCH_FILE}",
+            env!("CARGO_PKG_VERSION")
+        ));
+        line(&format!("# Watch with:  scope status {out}"));
+        line("#");
+        line(&format!(
+            "# One array task per (method, run). Task t is run i = t % {n} of method METHODS[t / {n}],"
+        ));
+        line("# with seed SEEDS[i] = seed_base + i (the seeds `scope compare` uses) and folder");
+        line("# <out>/<method>/run-<i>:");
+        for (k, m) in self.methods.iter().enumerate() {
+            line(&format!(
+                "#   tasks {}-{}: {m} runs 0-{}, seeds {}-{}",
+                k * n,
+                k * n + n - 1,
+                n - 1,
+                compare::run_seed(self.seed_base, 0),
+                compare::run_seed(self.seed_base, n - 1)
+            ));
+        }
+        line("#");
+        line(&format!(
+            "# {} s before the time limit Slurm sends SIGUSR1 to this shell (B:). It is forwarded to",
+            self.signal_secs
+        ));
+        line(
+            "# `scope evolve`, which checkpoints and exits 75; the task then requeues itself and the",
+        );
+        line("# next attempt continues from the checkpoint (`--resume`). SIGTERM/SIGINT (scancel)");
+        line("# also checkpoint but do not requeue.");
+        line(&format!("#SBATCH --job-name={}", self.job_name));
+        line(&format!("#SBATCH --array={}", self.array_spec()));
+        line(&format!("#SBATCH --time={}", self.time_limit));
+        line(&format!("#SBATCH --cpus-per-task={}", self.cpus_per_task));
+        line("#SBATCH --ntasks=1");
+        if let Some(p) = &self.partition {
+            line(&format!("#SBATCH --partition={p}"));
+        }
+        line(&format!("#SBATCH --signal=B:USR1@{}", self.signal_secs));
+        line("#SBATCH --requeue");
+        line("#SBATCH --open-mode=append");
+        line(&format!("#SBATCH --chdir={out}"));
+        line(&format!("#SBATCH --output={out}/{LOG_DIR}/slurm-%A_%a.out"));
+        line("");
+        // Traps first: a warning that arrives before the child exists is remembered and
+        // forwarded as soon as it does.
+        line("scope_stop=''     # the signal this shell was sent (USR1, TERM or INT), if any");
+        line("scope_pending=''  # set by a trap; tells the wait loop to wait again");
+        line("scope_child=''");
+        line("scope_forward() {");
+        line("  scope_stop=$1");
+        line("  scope_pending=1");
+        line("  if [ -n \"$scope_child\" ]; then kill -s \"$1\" \"$scope_child\" 2>/dev/null; fi");
+        line("}");
+        line("trap 'scope_forward USR1' USR1");
+        line("trap 'scope_forward TERM' TERM");
+        line("trap 'scope_forward INT' INT");
+        line("");
+        line(&format!(
+            "SCOPE_BIN={}",
+            sh_quote(&self.scope_bin.to_string_lossy())
+        ));
+        line(&format!("OUT={}", sh_quote(&out)));
+        line(&format!("CONFIG=\"$OUT\"/{CONFIG_FILE}"));
+        let methods: Vec<&str> = self.methods.iter().map(|m| m.name()).collect();
+        line(&format!("METHODS=({})", methods.join(" ")));
+        line(&format!("RUNS={n}"));
+        let seeds: Vec<String> = (0..n)
+            .map(|i| compare::run_seed(self.seed_base, i).to_string())
+            .collect();
+        line(&format!("SEEDS=({})", seeds.join(" ")));
+        line("");
+        line("task=${SLURM_ARRAY_TASK_ID:-}");
+        line(
+            "case \"$task\" in ''|*[!0-9]*) echo \"scope.sbatch: not an array task (SLURM_ARRAY_TASK_ID='$task'); submit with sbatch\" >&2; exit 2;; esac",
+        );
+        line("if [ \"$task\" -ge $(( ${#METHODS[@]} * RUNS )) ]; then");
+        line(
+            "  echo \"scope.sbatch: task $task out of range 0-$(( ${#METHODS[@]} * RUNS - 1 ))\" >&2; exit 2",
+        );
+        line("fi");
+        line("method=${METHODS[$(( task / RUNS ))]}");
+        line("run=$(( task % RUNS ))");
+        line("seed=${SEEDS[$run]}");
+        line("dir=\"$OUT/$method/run-$run\"");
+        line("task_job=\"${SLURM_ARRAY_JOB_ID:-${SLURM_JOB_ID:-}}_${task}\"");
+        line(&format!("mkdir -p \"$dir\" \"$OUT/{LOG_DIR}\" || exit 1"));
+        line(&format!(
+            "exec >>\"$OUT/{LOG_DIR}/$method-run-$run.log\" 2>&1"
+        ));
+        line("say() { echo \"scope.sbatch: $(date -u +%Y-%m-%dT%H:%M:%SZ) $*\"; }");
+        line("# Rayon would otherwise use every core of the node, not the task's allocation.");
+        line(&format!(
+            "export RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-{}}}",
+            self.cpus_per_task
+        ));
+        line("checkpoint=no; [ -f \"$dir/checkpoint.json\" ] && checkpoint=yes");
+        line(
+            "say \"start task=$task method=$method run=$run seed=$seed job=$task_job job_id=${SLURM_JOB_ID:-} restart_count=${SLURM_RESTART_COUNT:-0} host=$(hostname) checkpoint=$checkpoint\"",
+        );
+        line("");
+        line(
+            "# --resume continues from the checkpoint if there is one, starts the run otherwise and",
+        );
+        line("# leaves a finished run as it is.");
+        line(
+            "\"$SCOPE_BIN\" evolve --config \"$CONFIG\" --method \"$method\" --seed \"$seed\" --out \"$dir\" --resume &",
+        );
+        line("scope_child=$!");
+        line(
+            "if [ -n \"$scope_stop\" ]; then kill -s \"$scope_stop\" \"$scope_child\" 2>/dev/null; fi",
+        );
+        line(
+            "# `wait` returns early (>128) when a trapped signal arrives; wait again for the real status.",
+        );
+        line("wait \"$scope_child\"; rc=$?");
+        line("while [ -n \"$scope_pending\" ] && [ \"$rc\" -gt 128 ]; do");
+        line("  scope_pending=''");
+        line("  wait \"$scope_child\"; r=$?");
+        line("  [ \"$r\" -eq 127 ] && break  # already collected: rc stands");
+        line("  rc=$r");
+        line("done");
+        line("");
+        line("requeue() {");
+        line("  say \"$1; requeueing $task_job (restart_count=${SLURM_RESTART_COUNT:-0})\"");
+        line("  if scontrol requeue \"$task_job\"; then exit 0; fi");
+        line(
+            "  say \"scontrol requeue $task_job failed; the checkpoint is kept, resubmit to continue\"",
+        );
+        line("  exit 75");
+        line("}");
+        line("case \"$rc\" in");
+        line("  0) say \"finished\"; exit 0 ;;");
+        line("  75)");
+        line(
+            "    if [ \"$scope_stop\" = USR1 ]; then requeue \"checkpointed (exit 75) on the time-limit warning\"; fi",
+        );
+        line("    say \"checkpointed (exit 75) on SIG${scope_stop:-?}; not requeued\"; exit 75 ;;");
+        line("  *)");
+        line(
+            "    # Killed by the forwarded USR1 before it could install its handler: nothing is lost",
+        );
+        line("    # either, the next attempt resumes from the last checkpoint.");
+        line(
+            "    if [ \"$scope_stop\" = USR1 ] && [ \"$rc\" -eq 138 ]; then requeue \"stopped by SIGUSR1 (exit 138)\"; fi",
+        );
+        line("    say \"failed (exit $rc)\"; exit \"$rc\" ;;");
+        line("esac");
+        s
+    }
+
+    /// Validates, then writes `DIR/config.toml`, `DIR/compare.toml` and `DIR/scope.sbatch`
+    /// (each atomically; the script last, so a script on disk always has its config) and
+    /// creates `DIR/logs/`.
+    pub fn write(&self) -> Result<Written, SlurmError> {
+        self.validate()?;
+        let io = |p: &Path| {
+            let path = p.display().to_string();
+            move |source| SlurmError::Io { path, source }
+        };
+        let logs = self.out_dir.join(LOG_DIR);
+        std::fs::create_dir_all(&logs).map_err(io(&logs))?;
+        let config = self.out_dir.join(CONFIG_FILE);
+        write_atomic(&config, self.config.to_toml().as_bytes()).map_err(io(&config))?;
+        let spec = self.out_dir.join(SPEC_FILE);
+        let spec_text = toml::to_string(&self.compare_spec())
+            .map_err(|e| invalid("config", "(resolved)", &format!("cannot serialise: {e}")))?;
+        write_atomic(&spec, spec_text.as_bytes()).map_err(io(&spec))?;
+        let sbatch = self.out_dir.join(SBATCH_FILE);
+        write_atomic(&sbatch, self.sbatch_script().as_bytes()).map_err(io(&sbatch))?;
+        set_executable(&sbatch).map_err(io(&sbatch))?;
+        Ok(Written {
+            sbatch,
+            config,
+            spec,
+        })
+    }
+}
+
+#[cfg(unix)]
+fn set_executable(p: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o755))
+}
+
+#[cfg(not(unix))]
+fn set_executable(_p: &Path) -> std::io::Result<()> {
+    Ok(())
+}
+
+/// The job id in `sbatch` output: `--parsable` prints `ID` or `ID;cluster`, plain `sbatch`
+/// prints `Submitted batch job ID`.
+pub fn parse_job_id(stdout: &str) -> Option<String> {
+    let last = stdout.lines().map(str::trim).rfind(|l| !l.is_empty())?;
+    let word = last
+        .strip_prefix("Submitted batch job ")
+        .unwrap_or(last)
+        .split(';')
+        .next()?
+        .trim();
+    (!word.is_empty() && word.bytes().all(|b| b.is_ascii_digit())).then(|| word.to_string())
+}
+
+/// Submits `script` with `sbatch --parsable` (the program can be replaced, e.g. by a wrapper,
+/// through `sbatch`) and returns the job id.
+pub fn submit(sbatch: &Path, script: &Path) -> Result<String, SlurmError> {
+    let out = Command::new(sbatch)
+        .arg("--parsable")
+        .arg(script)
+        .output()
+        .map_err(|e| {
+            SlurmError::Submit(format!(
+                "cannot run {}: {e} (is Slurm installed here? submit {} from a login node)",
+                sbatch.display(),
+                script.display()
+            ))
+        })?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let msg: Vec<&str> = err
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        return Err(SlurmError::Submit(format!(
+            "{} ({})",
+            if msg.is_empty() {
+                "failed".to_string()
+            } else {
+                msg.join("; ")
+            },
+            out.status
+        )));
+    }
+    parse_job_id(&stdout)
+        .ok_or_else(|| SlurmError::Submit(format!("no job id in its output: {:?}", stdout.trim())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_limits_parse_and_print_back() {
+        for (s, secs, back) in [
+            ("00:01:00", 60, "00:01:00"),
+            ("24:00:00", 86_400, "1-00:00:00"),
+            ("48:30:15", 48 * 3600 + 30 * 60 + 15, "2-00:30:15"),
+            ("1-02:03:04", 86_400 + 2 * 3600 + 3 * 60 + 4, "1-02:03:04"),
+            ("7:05:00", 7 * 3600 + 300, "07:05:00"),
+        ] {
+            let t = TimeLimit::parse(s).unwrap();
+            assert_eq!(t.secs(), secs, "{s}");
+            assert_eq!(t.to_string(), back, "{s}");
+            assert_eq!(TimeLimit::parse(back).unwrap(), t, "{back}");
+        }
+    }
+
+    #[test]
+    fn bad_time_limits_are_one_line_errors_naming_the_option() {
+        for s in [
+            "",
+            "1:00",
+            "00:60:00",
+            "00:00:60",
+            "1-24:00:00",
+            "a:b:c",
+            "-1:00:00",
+            "00:00:30",
+            "1:2:3:4",
+            " 01:00:00",
+            "+1:00:00",
+        ] {
+            let e = TimeLimit::parse(s).expect_err(s).to_string();
+            assert!(e.starts_with("--time = "), "{s}: {e}");
+            assert!(!e.contains('\n'), "{s}: {e}");
+        }
+    }
+
+    #[test]
+    fn job_ids_from_sbatch_output() {
+        assert_eq!(parse_job_id("123\n").as_deref(), Some("123"));
+        assert_eq!(parse_job_id("123;cluster\n").as_deref(), Some("123"));
+        assert_eq!(
+            parse_job_id("Submitted batch job 42\n").as_deref(),
+            Some("42")
+        );
+        assert_eq!(parse_job_id(""), None);
+        assert_eq!(parse_job_id("error\n"), None);
+    }
+
+    #[test]
+    fn shell_quoting_survives_quotes() {
+        assert_eq!(sh_quote("/a b/it's"), r"'/a b/it'\''s'");
+    }
+}
