@@ -52,10 +52,10 @@ fi
 # 4. The page and the simulator's own fitness for the same trial.
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/scope-browser-XXXXXX")
 trap 'rm -rf "$TMP"' EXIT
-"$SCOPE_BIN" replay --gait tripod --trials 1 --out "$TMP/gait.html" --save-trace "$TMP/trace.csv" \
+"$SCOPE_BIN" replay --gait tripod --trials 1 --out "$TMP/gait.html" \
   2>"$TMP/replay.err" || fail_setup "scope replay failed: $(tail -n 1 "$TMP/replay.err")"
 if "$SCOPE_BIN" simulate --gait tripod --trials 1 >"$TMP/sim.json" 2>"$TMP/sim.err"; then
-  # The first `distance_m` in the JSON (depth first, in document order) is trial 0's fitness.
+  # trials[0].distance_m of the JSON summary (or, failing that, its first `distance_m`).
   EXPECTED=$(node -e '
     const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
     const find = (v) => {
@@ -65,16 +65,11 @@ if "$SCOPE_BIN" simulate --gait tripod --trials 1 >"$TMP/sim.json" 2>"$TMP/sim.e
       }
       return undefined;
     };
-    const d = find(j);
+    const d = Array.isArray(j.trials) && j.trials.length ? find(j.trials[0]) : find(j);
     if (d === undefined) process.exit(1);
     console.log(String(d));' "$TMP/sim.json") \
     || fail_setup "no distance_m in the output of scope simulate: $(head -c 300 "$TMP/sim.json")"
   echo "scope simulate: fitness of trial 0 = $EXPECTED m"
-elif grep -q -e "not implemented" -e "unexpected argument" "$TMP/sim.err"; then
-  # Until `scope simulate` exists: the simulator's own trace of the same trial, whose last
-  # distance_m is TrialResult::distance_m (asserted in crates/scope/tests/replay_html.rs).
-  EXPECTED=$(tail -n 1 "$TMP/trace.csv" | awk -F, '{print $107}')
-  echo "NOTE: scope simulate is not implemented yet; using the last distance_m of the saved trace: $EXPECTED m"
 else
   fail_setup "scope simulate failed: $(tail -n 1 "$TMP/sim.err")"
 fi

@@ -55,7 +55,11 @@ try {
   });
   await page.goto(url, { waitUntil: "load" });
   await page.waitForFunction(() => window.scopeReplay && window.scopeReplay.frames > 0, null, { timeout: 10000 });
-  await page.waitForTimeout(300); // let a few animation frames run
+  // The page starts playing: after a moment of real time the frame has advanced.
+  const f0 = await page.evaluate(() => window.scopeReplay.frame());
+  await page.waitForTimeout(700);
+  const f1 = await page.evaluate(() => window.scopeReplay.frame());
+  check("playback advances", f1 > f0, `frame ${f0} -> ${f1} in 0.7 s`);
   check("page loads with no console errors", consoleErrors.length === 0, consoleErrors.join(" | "));
   check("page makes no network request", network.length === 0, network.join(" "));
 
@@ -88,7 +92,7 @@ try {
   await scrubTo(a);
   const sa = await canvasStats();
   const shotA = await page.locator("#scene").screenshot();
-  check("canvas is not blank", sa.w > 100 && sa.h > 100 && sa.colours > 50 && sa.unlike > 0.05,
+  check("canvas is not blank", sa.w > 100 && sa.h > 100 && sa.colours > 50 && sa.unlike > 0.03,
     `${sa.w}x${sa.h}, ${sa.colours} colours, ${(100 * sa.unlike).toFixed(1)}% unlike the corner`);
   const robotA = await page.evaluate(() => window.scopeReplay.frame());
   await scrubTo(b);

@@ -216,6 +216,22 @@ fn cli_writes_pages_from_a_gait_a_trace_and_a_genome() {
     assert_eq!(b.points, a.points[..72 * 470].to_vec());
     assert_eq!(b.trials[0].distance_m, two.results[0].distance_m);
 
+    // --params with the tripod's own parameters: the same replay as --gait tripod.
+    let params = serde_json::to_string(&tripod_gait().0.to_vec()).unwrap();
+    std::fs::write(p("p.json"), params).unwrap();
+    let (ok, _, err) = run(&[
+        "replay",
+        "--params",
+        &p("p.json"),
+        "--trials",
+        "2",
+        "--out",
+        &p("d.html"),
+    ]);
+    assert!(ok, "{err}");
+    let d = replay::extract_data(&std::fs::read_to_string(p("d.html")).unwrap()).unwrap();
+    assert_eq!((&d.points, &d.trials), (&a.points, &a.trials));
+
     // --genome: a best.json whose zero genome holds every joint at 0 rad (offsets 0).
     let cfg = Config::default();
     let best = BestGenome {
@@ -253,11 +269,16 @@ fn cli_errors_are_one_line() {
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "trial,step\n0,0\n").unwrap();
     let bad = bad.to_string_lossy();
+    // clap's own usage error: one error line (plus its hint).
+    let (ok, _, err) = run(&["replay", "--gait", "wave", "--out", &out]);
+    assert!(!ok);
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("error")).count(),
+        1,
+        "{err}"
+    );
+    assert!(err.contains("invalid value 'wave'"), "{err}");
     for (args, needle) in [
-        (
-            vec!["replay", "--gait", "wave", "--out", &*out],
-            "--gait = \"wave\": allowed: tripod",
-        ),
         (
             vec![
                 "replay", "--gait", "tripod", "--trials", "0", "--out", &*out,

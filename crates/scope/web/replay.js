@@ -467,7 +467,8 @@
     draw();
   }, { passive: false });
   window.addEventListener("keydown", (e) => {
-    if (e.target instanceof HTMLSelectElement) return;
+    // Form controls handle their own keys (the scrubber steps with the arrows itself).
+    if (e.target instanceof HTMLSelectElement || e.target instanceof HTMLInputElement) return;
     if (e.key === " ") { e.preventDefault(); playing ? pause() : play(); }
     else if (e.key === "ArrowRight") { pause(); seek(frame + (e.shiftKey ? 10 : 1)); }
     else if (e.key === "ArrowLeft") { pause(); seek(frame - (e.shiftKey ? 10 : 1)); }

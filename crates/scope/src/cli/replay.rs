@@ -7,29 +7,35 @@ use scope::evolve::BestGenome;
 use scope::io::write_atomic;
 use scope::replay::{self, ReplayMeta};
 
+use scope_sim::ConstantGait;
+
 use super::ConfigArgs;
+use super::simulate::Gait;
 
 /// Arguments of `scope replay`.
 #[derive(clap::Args)]
-#[command(group = clap::ArgGroup::new("source").required(true).args(["genome", "gait", "trace"]))]
+#[command(group = clap::ArgGroup::new("source").required(true).args(["genome", "gait", "params", "trace"]))]
 pub struct Args {
     /// Replay the genome of a `best.json` (written by `scope evolve`) with its run's config.
     #[arg(long)]
     pub genome: Option<PathBuf>,
-    /// Replay a built-in gait: `tripod` (the reference tripod gait of scope-sim).
-    #[arg(long)]
-    pub gait: Option<String>,
+    /// Replay a built-in open-loop gait (as `scope simulate --gait`).
+    #[arg(long, value_enum)]
+    pub gait: Option<Gait>,
+    /// Replay 54 constant gait parameters from JSON (as `scope simulate --params`).
+    #[arg(long, value_name = "P.json")]
+    pub params: Option<PathBuf>,
     /// Replay a recorded trace CSV (docs/design.md "Trace").
     #[arg(long)]
     pub trace: Option<PathBuf>,
-    /// Trials to run (--genome, --gait; default 1) or to keep from the start of the trace
+    /// Trials to run (--genome, --gait, --params; default 1) or to keep from the start of the trace
     /// (--trace; default all).
     #[arg(long)]
     pub trials: Option<usize>,
-    /// The simulator settings for --gait (ignored with --genome, which uses the run's config).
+    /// The simulator settings for --gait and --params (--genome uses the run's config).
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// Also write the recorded trace as CSV here (--genome, --gait).
+    /// Also write the recorded trace as CSV here (--genome, --gait, --params).
     #[arg(long)]
     pub save_trace: Option<PathBuf>,
     /// The HTML file to write.
@@ -89,14 +95,36 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 source,
             )
         } else {
-            let gait = args.gait.as_deref().unwrap_or_default();
-            if gait != "tripod" {
-                anyhow::bail!("--gait = {gait:?}: allowed: tripod");
-            }
             let cfg = args.config.resolve()?;
-            let rec = replay::record(&cfg.sim, &mut scope_sim::tripod_gait(), trials)?;
-            let source = format!("--gait tripod, {} mode", mode_name(&cfg.sim));
-            (rec, "scope replay: tripod gait".to_owned(), source)
+            let (mut ctrl, what): (Box<dyn scope_sim::Controller>, String) =
+                match (args.gait, &args.params) {
+                    (Some(Gait::Tripod), _) => {
+                        (Box::new(scope_sim::tripod_gait()), "tripod gait".into())
+                    }
+                    (Some(Gait::Stand), _) => {
+                        // As `scope simulate --gait stand`: every joint at the middle of its range.
+                        let mid = [0.0, 60f64.to_radians(), (-127.5f64).to_radians()];
+                        let angles: [f64; scope_sim::MOTORS] = std::array::from_fn(|i| mid[i % 3]);
+                        (
+                            Box::new(ConstantGait::hold(&angles)),
+                            "standing gait".into(),
+                        )
+                    }
+                    (None, Some(p)) => {
+                        let params = super::simulate::read_params(p)?;
+                        (
+                            Box::new(ConstantGait(params)),
+                            format!("gait parameters {}", p.display()),
+                        )
+                    }
+                    // clap's group makes exactly one source present.
+                    (None, None) => {
+                        anyhow::bail!("give one of --genome, --gait, --params, --trace")
+                    }
+                };
+            let rec = replay::record(&cfg.sim, ctrl.as_mut(), trials)?;
+            let source = format!("{what}, {} mode", mode_name(&cfg.sim));
+            (rec, format!("scope replay: {what}"), source)
         };
         if let Some(path) = &args.save_trace {
             let mut buf = Vec::new();
