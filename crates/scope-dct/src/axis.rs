@@ -56,25 +56,210 @@ pub fn basis_row(len: usize, u: usize) -> Vec<f64> {
     (0..len).map(|x| s * dct_cos(len, x, u)).collect()
 }
 
-/// Sum of products, with eight independent partial sums so that the compiler can keep several
-/// vector registers busy (a single running sum would serialise on the add latency).
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 8];
-    let mut ca = a.chunks_exact(8);
-    let mut cb = b.chunks_exact(8);
-    for (x, y) in (&mut ca).zip(&mut cb) {
-        for i in 0..8 {
-            acc[i] += x[i] * y[i];
+/// Number of independent partial sums per dot product: one AVX register of f64.
+const LANES: usize = 4;
+
+/// `R × V` dot products of `R` data rows with `V` basis rows at once (all of the same length).
+///
+/// Each dot product uses [`LANES`] partial sums (lane `l` takes the terms `y ≡ l mod LANES`),
+/// combined as `(s0 + s2) + (s1 + s3)` plus the tail: a fixed order, so every kernel returns
+/// bit-identical results whatever the blocking or the instruction set. Loading a chunk of every row once and using it
+/// `V` (or `R`) times is what makes the partial path fast: a plain dot product does two loads
+/// per multiply-add and is bound by load bandwidth.
+#[inline(always)]
+fn dots<const R: usize, const V: usize>(x: [&[f64]; R], b: [&[f64]; V]) -> [[f64; V]; R] {
+    let len = b[0].len();
+    let body = len - len % LANES;
+    let mut acc = [[[0.0f64; LANES]; V]; R];
+    let mut y = 0;
+    while y < body {
+        let bc: [[f64; LANES]; V] = std::array::from_fn(|v| {
+            let c = &b[v][y..y + LANES];
+            [c[0], c[1], c[2], c[3]]
+        });
+        for r in 0..R {
+            let c = &x[r][y..y + LANES];
+            let xc = [c[0], c[1], c[2], c[3]];
+            for v in 0..V {
+                for l in 0..LANES {
+                    acc[r][v][l] += xc[l] * bc[v][l];
+                }
+            }
+        }
+        y += LANES;
+    }
+    let mut out = [[0.0; V]; R];
+    for r in 0..R {
+        for v in 0..V {
+            let a = &acc[r][v];
+            let mut tail = 0.0;
+            for t in body..len {
+                tail += x[r][t] * b[v][t];
+            }
+            out[r][v] = ((a[0] + a[2]) + (a[1] + a[3])) + tail;
         }
     }
-    let mut tail = 0.0;
-    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
-        tail += x * y;
+    out
+}
+
+/// An `R × V` block of dot products ([`dots`] or its AVX build).
+trait DotsKernel: Copy {
+    fn run<const R: usize, const V: usize>(self, x: [&[f64]; R], b: [&[f64]; V]) -> [[f64; V]; R];
+}
+
+/// The portable kernel, [`dots`].
+#[derive(Clone, Copy)]
+struct Portable;
+
+impl DotsKernel for Portable {
+    #[inline(always)]
+    fn run<const R: usize, const V: usize>(self, x: [&[f64]; R], b: [&[f64]; V]) -> [[f64; V]; R] {
+        dots(x, b)
     }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// The AVX kernel, [`dots_avx`]; only constructed inside [`forward_rows_avx`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx;
+
+#[cfg(target_arch = "x86_64")]
+impl DotsKernel for Avx {
+    #[inline(always)]
+    fn run<const R: usize, const V: usize>(self, x: [&[f64]; R], b: [&[f64]; V]) -> [[f64; V]; R] {
+        // SAFETY: `Avx` values exist only in `forward_rows_avx`, which runs after runtime
+        // detection of AVX.
+        unsafe { dots_avx(x, b) }
+    }
+}
+
+/// `dst[o·k + u] = dot(src row o, basis row u)` for all `outer` rows and `k` basis rows, in
+/// blocks of 4 rows × 2 basis rows.
+#[inline(always)]
+fn forward_rows_generic(
+    src: &[f64],
+    outer: usize,
+    len: usize,
+    basis: &[f64],
+    k: usize,
+    dst: &mut [f64],
+) {
+    forward_rows_with(src, outer, len, basis, k, dst, Portable)
+}
+
+/// The 4 × 2 blocking of [`forward_rows_generic`], over a given block kernel.
+#[inline(always)]
+fn forward_rows_with(
+    src: &[f64],
+    outer: usize,
+    len: usize,
+    basis: &[f64],
+    k: usize,
+    dst: &mut [f64],
+    kernel: impl DotsKernel,
+) {
+    macro_rules! block {
+        ($r:literal, $v:literal, $o:expr, $u:expr) => {{
+            let xs: [&[f64]; $r] =
+                std::array::from_fn(|i| &src[($o + i) * len..($o + i + 1) * len]);
+            let bs: [&[f64]; $v] =
+                std::array::from_fn(|j| &basis[($u + j) * len..($u + j + 1) * len]);
+            let res = kernel.run::<$r, $v>(xs, bs);
+            for i in 0..$r {
+                for j in 0..$v {
+                    dst[($o + i) * k + $u + j] = res[i][j];
+                }
+            }
+        }};
+    }
+    let mut o = 0;
+    while o < outer {
+        let rr = (outer - o).min(4);
+        let mut u = 0;
+        while u < k {
+            let vv = (k - u).min(2);
+            match (rr, vv) {
+                (4, 2) => block!(4, 2, o, u),
+                (4, _) => block!(4, 1, o, u),
+                (3, 2) => block!(3, 2, o, u),
+                (3, _) => block!(3, 1, o, u),
+                (2, 2) => block!(2, 2, o, u),
+                (2, _) => block!(2, 1, o, u),
+                (_, 2) => block!(1, 2, o, u),
+                _ => block!(1, 1, o, u),
+            }
+            u += vv;
+        }
+        o += rr;
+    }
+}
+
+/// The AVX build of [`dots`]: the same lanes, the same order of operations (separate multiply
+/// and add, never fused), so the results are bit-identical to the portable version; only the
+/// four lanes live in one 256-bit register instead of being left to the auto-vectoriser.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn dots_avx<const R: usize, const V: usize>(x: [&[f64]; R], b: [&[f64]; V]) -> [[f64; V]; R] {
+    use std::arch::x86_64::*;
+    let len = b[0].len();
+    // The loads below read x[r][y..y+4] and b[v][y..y+4] for y + 4 <= body <= len.
+    assert!(x.iter().chain(b.iter()).all(|s| s.len() >= len));
+    let body = len - len % LANES;
+    let mut acc = [[_mm256_setzero_pd(); V]; R];
+    let mut y = 0;
+    while y < body {
+        // SAFETY: y + LANES <= body <= every slice's length (asserted above).
+        let bc: [__m256d; V] =
+            std::array::from_fn(|v| unsafe { _mm256_loadu_pd(b[v].as_ptr().add(y)) });
+        for r in 0..R {
+            // SAFETY: as above.
+            let xc = unsafe { _mm256_loadu_pd(x[r].as_ptr().add(y)) };
+            for v in 0..V {
+                acc[r][v] = _mm256_add_pd(acc[r][v], _mm256_mul_pd(xc, bc[v]));
+            }
+        }
+        y += LANES;
+    }
+    let mut out = [[0.0; V]; R];
+    for r in 0..R {
+        for v in 0..V {
+            let mut a = [0.0f64; LANES];
+            // SAFETY: `a` has room for 4 f64.
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), acc[r][v]) };
+            let mut tail = 0.0;
+            for t in body..len {
+                tail += x[r][t] * b[v][t];
+            }
+            out[r][v] = ((a[0] + a[2]) + (a[1] + a[3])) + tail;
+        }
+    }
+    out
+}
+
+/// [`forward_rows_generic`] with the AVX kernel.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn forward_rows_avx(
+    src: &[f64],
+    outer: usize,
+    len: usize,
+    basis: &[f64],
+    k: usize,
+    dst: &mut [f64],
+) {
+    forward_rows_with(src, outer, len, basis, k, dst, Avx)
+}
+
+/// Whether the CPU running this process has AVX (checked once per plan).
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// `y += a · x`, element-wise.
@@ -85,13 +270,18 @@ pub(crate) fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
-/// Relative cost of one multiply-add of the direct kernel, in the units of [`FFT_COST`].
-/// Calibrated with `cargo bench -p scope-dct -- axis` (see the crate docs, "Choosing the path").
+/// Cost of one multiply-add of the direct kernel: the unit of the cost model.
 const DIRECT_COST: f64 = 1.0;
-/// Cost of the FFT kernel per `len · log2(len)`, relative to one direct multiply-add.
-const FFT_COST: f64 = 3.0;
-/// Fixed cost of one FFT call plus copying the fiber in and out, per element.
-const FFT_COPY_COST: f64 = 4.0;
+/// Cost of the FFT kernel per `len · log2(len)`, in direct multiply-adds.
+const FFT_COST: f64 = 2.0;
+/// Cost of the FFT kernel per element independent of `log2(len)`: the call, the copies of the
+/// fiber in and out, the scaling.
+///
+/// With these constants the direct kernel wins when `k <= 2·log2(len) + 32`. Calibrated with
+/// `cargo bench -p scope-dct -- crossover` (N = 6, M = 64 / 450 / 2048): the measured
+/// crossover was at k2 ≈ 48–64 for all three lengths, i.e. rustdct's cost per element barely
+/// grows with the length in this range.
+const FFT_COPY_COST: f64 = 32.0;
 
 /// One axis of a plan: length, kept count, kernel and what the kernel needs.
 #[derive(Clone)]
@@ -106,6 +296,8 @@ pub(crate) struct Axis {
     /// `a(0)` and `a(u > 0)`.
     s0: f64,
     s1: f64,
+    /// The direct kernel may use its AVX build (detected at plan time).
+    avx: bool,
 }
 
 impl std::fmt::Debug for Axis {
@@ -119,7 +311,7 @@ impl std::fmt::Debug for Axis {
 }
 
 impl Axis {
-    /// The kernel the cost model prefers for `fibers` transforms of length `len` keeping `k`.
+    /// The kernel the cost model prefers for transforms of length `len` keeping `k`.
     pub(crate) fn auto_kernel(len: usize, k: usize) -> Kernel {
         if Self::estimate(len, k, Kernel::Direct) <= Self::estimate(len, k, Kernel::Fft) {
             Kernel::Direct
@@ -156,6 +348,7 @@ impl Axis {
             fft,
             s0: ortho_scale(len, 0),
             s1: if len > 1 { ortho_scale(len, 1) } else { 0.0 },
+            avx: has_avx(),
         }
     }
 
@@ -192,15 +385,13 @@ impl Axis {
         debug_assert!(src.len() >= outer * len * inner && dst.len() >= outer * k * inner);
         match (&self.fft, inner) {
             (None, 1) => {
-                for (row, out) in src
-                    .chunks_exact(len)
-                    .zip(dst.chunks_exact_mut(k))
-                    .take(outer)
-                {
-                    for (o, b) in out.iter_mut().zip(self.basis.chunks_exact(len)) {
-                        *o = dot(row, b);
-                    }
+                #[cfg(target_arch = "x86_64")]
+                if self.avx {
+                    // SAFETY: `avx` is only set after runtime detection of the feature.
+                    unsafe { forward_rows_avx(src, outer, len, &self.basis, k, dst) };
+                    return;
                 }
+                forward_rows_generic(src, outer, len, &self.basis, k, dst);
             }
             (None, _) => {
                 for o in 0..outer {
@@ -294,5 +485,61 @@ impl Axis {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX build must give exactly the portable results (same lanes, no fused
+    /// multiply-add), or results would depend on the machine.
+    #[test]
+    fn avx_and_portable_kernels_are_bit_identical() {
+        let (outer, len, k) = (7, 453, 11); // odd sizes: every block shape and a tail
+        let src: Vec<f64> = (0..outer * len)
+            .map(|i| ((i * 37 % 101) as f64 - 50.0) / 7.0)
+            .collect();
+        let basis: Vec<f64> = (0..k).flat_map(|u| basis_row(len, u)).collect();
+        let mut a = vec![0.0; outer * k];
+        forward_rows_generic(&src, outer, len, &basis, k, &mut a);
+        // An independent plain dot product, for the values (not the bits).
+        for o in 0..outer {
+            for u in 0..k {
+                let plain: f64 = (0..len)
+                    .map(|y| src[o * len + y] * basis[u * len + y])
+                    .sum();
+                assert!((a[o * k + u] - plain).abs() < 1e-12, "({o}, {u})");
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if has_avx() {
+            let mut b = vec![0.0; outer * k];
+            // SAFETY: AVX was detected just above.
+            unsafe { forward_rows_avx(&src, outer, len, &basis, k, &mut b) };
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn reduced_cosine_matches_the_plain_formula() {
+        for len in [1, 2, 7, 450, 1000] {
+            for u in [0, 1, len / 2, len - 1] {
+                for x in [0, len / 3, len - 1] {
+                    let plain =
+                        (std::f64::consts::PI * ((2 * x + 1) * u) as f64 / (2 * len) as f64).cos();
+                    assert!((dct_cos(len, x, u) - plain).abs() < 1e-12, "{len} {x} {u}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cost_model_picks_direct_for_few_frequencies_only() {
+        assert_eq!(Axis::auto_kernel(450, 9), Kernel::Direct);
+        assert_eq!(Axis::auto_kernel(450, 49), Kernel::Direct);
+        assert_eq!(Axis::auto_kernel(450, 60), Kernel::Fft);
+        assert_eq!(Axis::auto_kernel(6, 6), Kernel::Direct);
+        assert_eq!(Axis::auto_kernel(4096, 450), Kernel::Fft);
     }
 }

@@ -70,10 +70,15 @@
 //! whole axis followed by truncation (cost ≈ `len · log₂ len` per fiber), or dot products with
 //! the `k` kept orthonormal basis rows (cost `k · len` per fiber, the "partial" path
 //! `D_N[:k1] · X · D_M[:k2]ᵀ`). [`Path::Auto`] (the default) uses the direct kernel on an axis
-//! when `k ≤ 3·log₂(len) + 4`, i.e. when only a few frequencies are kept, and orders the two
-//! axis passes so the larger reduction happens first. The constants come from
-//! `cargo bench -p scope-dct` on the development machine (see `benches/dct.rs`); the measured
-//! medians for the paper's 6×450 → 6×9 are in the README.
+//! when `k ≤ 2·log₂(len) + 32`, i.e. when only a few frequencies are kept, and orders the two
+//! axis passes so the larger reduction happens first. The rule comes from
+//! `cargo bench -p scope-dct -- crossover` on the development machine (N = 6; M = 64, 450,
+//! 2048): the direct path was faster up to k2 ≈ 48–64 at every M. For the paper's 6×450 → 6×9
+//! the partial path is several times faster than the FFT path; the medians are in the README.
+//!
+//! The direct kernel runs four lanes of partial sums per dot product, in AVX registers when the
+//! CPU has AVX (detected at run time) and in portable code otherwise, with the same operations
+//! in the same order: results are bit-identical either way.
 //!
 //! ## Errors
 //!

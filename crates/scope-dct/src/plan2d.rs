@@ -66,9 +66,31 @@ pub(crate) fn check_len(
     }
 }
 
+/// Index of the first NaN or infinity in `x`, if any.
+///
+/// Scans in blocks without an early exit inside a block, so the test vectorises (a plain
+/// `position` loop costs about a cycle per element, a third of the whole 6×450 transform);
+/// only a block known to hold a bad value is searched element by element.
+pub(crate) fn first_non_finite(x: &[f64]) -> Option<usize> {
+    const EXP: u64 = 0x7ff0_0000_0000_0000; // all exponent bits set <=> NaN or ±inf
+    const BLOCK: usize = 256;
+    for (b, chunk) in x.chunks(BLOCK).enumerate() {
+        let bad = chunk
+            .iter()
+            .fold(0u64, |acc, v| acc | u64::from(v.to_bits() & EXP == EXP));
+        if bad != 0 {
+            return chunk
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|i| b * BLOCK + i);
+        }
+    }
+    None
+}
+
 /// Returns the first non-finite value of a row-major `rows × cols` matrix as an error.
 pub(crate) fn check_finite(x: &[f64], cols: usize) -> Result<(), DctError> {
-    match x.iter().position(|v| !v.is_finite()) {
+    match first_non_finite(x) {
         None => Ok(()),
         Some(i) => Err(DctError::NonFinite {
             row: i / cols,

@@ -4,7 +4,7 @@ use rustdct::DctPlanner;
 
 use crate::axis::{Axis, Kernel};
 use crate::error::DctError;
-use crate::plan2d::{Path, check_block, check_len, check_shape};
+use crate::plan2d::{Path, check_block, check_len, check_shape, first_non_finite};
 
 fn kernel(path: Path, len: usize, k: usize) -> Kernel {
     match path {
@@ -15,7 +15,7 @@ fn kernel(path: Path, len: usize, k: usize) -> Kernel {
 }
 
 fn check_finite3(x: &[f64], m: usize, p: usize) -> Result<(), DctError> {
-    match x.iter().position(|v| !v.is_finite()) {
+    match first_non_finite(x) {
         None => Ok(()),
         Some(idx) => Err(DctError::NonFinite3d {
             i: idx / (m * p),
