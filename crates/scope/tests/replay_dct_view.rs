@@ -85,6 +85,22 @@ fn writes_three_pngs_from_a_trace_and_matches_the_simulators_history() {
 }
 
 #[test]
+fn reset_mode_history_matches_the_simulator_too() {
+    // Reset trials restart MuJoCo's time but not the sensor's clock: the rebuild must follow the
+    // clock, not t_s.
+    let cfg = SimConfig {
+        mode: scope_sim::TrialMode::Reset,
+        ..SimConfig::default()
+    };
+    let rec = scope::replay::record(&cfg, &mut tripod_gait(), 2).unwrap();
+    let mut sim = scope_sim::Simulator::new(&cfg).unwrap();
+    sim.run_trial(&mut tripod_gait());
+    sim.run_trial(&mut tripod_gait());
+    let traced = dct_view::pose_history_from_trace(&rec.trace, &cfg).unwrap();
+    assert_eq!(traced.history.as_slice(), sim.history().as_slice());
+}
+
+#[test]
 fn bad_input_gives_one_line_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");

@@ -10,16 +10,20 @@ use super::ConfigArgs;
 /// Arguments of `scope dct-view`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A trace CSV (docs/design.md "Trace"), from the simulator's first step, e.g. written by
-    /// `scope replay --gait tripod --trials 11 --save-trace t.csv`.
+    /// A trace CSV (docs/design.md "Trace") from the simulator's first step, e.g. written by
+    /// `scope simulate --gait tripod --trials 11 --trace t.csv` (11 trials fill the 50 frames).
     #[arg(long)]
     pub trace: PathBuf,
     /// The kept block K1xK2 to outline (default: the config's compression.k1 x k2, 6x9).
     #[arg(long)]
     pub keep: Option<String>,
-    /// The simulator settings the trace was recorded with (control step, read steps, history).
-    #[command(flatten)]
-    pub config: ConfigArgs,
+    /// A compiled-in preset (paper, quick) the trace was recorded with: its [sim] timing and
+    /// history length, and its [compression] block as the default --keep.
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// An experiment config (TOML) the trace was recorded with (as --preset).
+    #[arg(long, value_name = "F.toml")]
+    pub config: Option<PathBuf>,
     /// The folder to write the PNGs into (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -38,7 +42,12 @@ fn parse_keep(s: &str) -> Result<(usize, usize), String> {
 
 /// Runs `scope dct-view`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let cfg = args.config.resolve()?;
+    let cfg = ConfigArgs {
+        preset: args.preset.clone(),
+        config: args.config.clone(),
+        ..ConfigArgs::default()
+    }
+    .resolve()?;
     let keep = match &args.keep {
         Some(s) => parse_keep(s).map_err(anyhow::Error::msg)?,
         None => (cfg.compression.k1, cfg.compression.k2),

@@ -34,13 +34,44 @@ pub struct Args {
     pub trials: Option<usize>,
     /// The simulator settings for --gait and --params (--genome uses the run's config).
     #[command(flatten)]
-    pub config: ConfigArgs,
+    pub sim: SimArgs,
     /// Also write the recorded trace as CSV here (--genome, --gait, --params).
     #[arg(long)]
     pub save_trace: Option<PathBuf>,
     /// The HTML file to write.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Where the simulator settings come from: built-in defaults → `--preset` or `--config` →
+/// `--mode`, as for `scope simulate`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct SimArgs {
+    /// A compiled-in preset (paper, quick); its [sim] table is used.
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// An experiment config (TOML); its [sim] table is used.
+    #[arg(long, value_name = "F.toml")]
+    pub config: Option<PathBuf>,
+    /// Trial mode: `continuous` (the paper's: one robot, never reset) or `reset`.
+    #[arg(long, value_enum)]
+    pub mode: Option<super::simulate::ModeArg>,
+}
+
+impl SimArgs {
+    /// The resolved, validated config.
+    pub fn resolve(&self) -> anyhow::Result<scope::config::Config> {
+        ConfigArgs {
+            preset: self.preset.clone(),
+            config: self.config.clone(),
+            mode: self.mode.map(|m| match m {
+                super::simulate::ModeArg::Continuous => scope_sim::TrialMode::Continuous,
+                super::simulate::ModeArg::Reset => scope_sim::TrialMode::Reset,
+            }),
+            ..ConfigArgs::default()
+        }
+        .resolve()
+    }
 }
 
 /// Runs `scope replay`.
@@ -95,7 +126,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 source,
             )
         } else {
-            let cfg = args.config.resolve()?;
+            let cfg = args.sim.resolve()?;
             let (mut ctrl, what): (Box<dyn scope_sim::Controller>, String) =
                 match (args.gait, &args.params) {
                     (Some(Gait::Tripod), _) => {
