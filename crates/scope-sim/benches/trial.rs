@@ -1,1 +1,76 @@
-fn main() {}
+//! One 15 s trial (470 control steps of 32 ms, 2 physics substeps each) on one core:
+//! the built-in tripod, a random SCOPE-like controller (fresh random gait parameters each
+//! cycle), and MuJoCo alone stepping the same number of substeps (the physics share of a trial).
+//!
+//! `cargo bench -p scope-sim --bench trial`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use scope_sim::mujoco_rs::prelude::{MjData, MjModel};
+use scope_sim::{
+    BUILTIN_MODEL_XML, Controller, GAIT_PARAMS, PoseHistory, SimConfig, Simulator, TrialMode,
+    tripod_gait,
+};
+
+/// Stand-in for a SCOPE policy (the DCT lives in another crate): genes in [-1, 1] like the GA's
+/// initial population, redrawn every control cycle.
+struct RandomScope(ChaCha8Rng);
+
+impl Controller for RandomScope {
+    fn gait_params(&mut self, h: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
+        // Touch the history like a policy would (54 weights on 54 entries).
+        let x = &h.as_slice()[..GAIT_PARAMS];
+        for (o, xi) in out.iter_mut().zip(x) {
+            *o = self.0.random_range(-1.0..1.0) + 1e-3 * xi;
+        }
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("trial_15s");
+    g.sample_size(30);
+    for dt in [0.016, 0.032 / 3.0] {
+        let label = format!("dt{:.2}ms", dt * 1e3);
+        let cfg = SimConfig {
+            physics_dt_s: dt,
+            mode: TrialMode::Reset,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&cfg).unwrap();
+        let mut tripod = tripod_gait();
+        g.bench_function(format!("tripod/{label}"), |b| {
+            b.iter(|| sim.run_trial(&mut tripod))
+        });
+
+        let cfg = SimConfig {
+            physics_dt_s: dt,
+            mode: TrialMode::Continuous,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&cfg).unwrap();
+        let mut rnd = RandomScope(ChaCha8Rng::seed_from_u64(1));
+        g.bench_function(format!("random_scope/{label}"), |b| {
+            b.iter(|| sim.run_trial(&mut rnd))
+        });
+
+        // MuJoCo alone: the same number of mj_step calls, ctrl held at zero (motors braking).
+        let mut m = MjModel::from_xml_string(BUILTIN_MODEL_XML).unwrap();
+        // SAFETY: a plain number, before any mjData exists.
+        unsafe { m.ffi_mut().opt.timestep = cfg.effective_physics_dt_s() };
+        let mut d = MjData::new(Box::new(m));
+        let steps = cfg.trial_steps * cfg.substeps();
+        g.bench_function(format!("mujoco_only/{label}"), |b| {
+            b.iter(|| {
+                d.reset_keyframe(0).unwrap();
+                for _ in 0..steps {
+                    d.step();
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -89,6 +89,7 @@ pub struct Simulator {
     clock_s: f64,
     trials: u64,
     faults: u64,
+    physics_wall: std::time::Duration,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -154,6 +155,7 @@ impl Simulator {
             clock_s: 0.0,
             trials: 0,
             faults: 0,
+            physics_wall: std::time::Duration::ZERO,
         };
         sim.history.clear();
         sim.reset_to_keyframe(0.0);
@@ -215,6 +217,18 @@ impl Simulator {
     pub fn foot_radii(&self) -> [f64; LEGS] {
         let s = self.data.model().geom_size();
         std::array::from_fn(|leg| s[self.lay.foot_geom[leg]][0])
+    }
+
+    /// Wall time spent inside MuJoCo's `mj_step` since the simulator was made (the rest of a
+    /// trial's time is the control loop, the sensor and the controller). Not part of snapshots.
+    pub fn physics_wall_time(&self) -> std::time::Duration {
+        self.physics_wall
+    }
+
+    /// Read-only access to MuJoCo's data (model, state, contacts, timers) for what this crate
+    /// does not wrap.
+    pub fn mujoco_data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
     }
 
     /// Physics substeps per control step.
@@ -303,7 +317,9 @@ impl Simulator {
                 };
                 c[self.lay.actuator_id[i]] = (p * (tgt - q[i])).clamp(-vmax, vmax);
             }
+            let t0 = std::time::Instant::now();
             self.data.step();
+            self.physics_wall += t0.elapsed();
             let w = &self.data.ffi().warning;
             for (kind, what) in FAULT_WARNINGS {
                 if w[kind as usize].number > 0 {
