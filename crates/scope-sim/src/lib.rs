@@ -13,9 +13,35 @@
 //! A control step is `control_dt_s` = 32 ms (Webots' step in the paper). A control cycle is
 //! `read_steps` (1) + `track_steps` (97) control steps ≈ 3.14 s; a trial is `trial_steps` (470)
 //! control steps ≈ 15.04 s, so it has five cycles (the last one 78 steps long), each taking one
-//! frame and one controller call. MuJoCo integrates with `physics_dt_s` substeps inside each
-//! control step. The default 16 ms (2 substeps) with the implicitfast integrator passes every
-//! physical test of the crate and is the fastest setting that does (see the crate's README).
+//! frame and one controller call; every trial starts a new cycle. During the read steps the
+//! motors keep servoing to their last targets (as a Webots `robot.step()` with no new
+//! `setPosition`); the frame is taken after them. In reset mode, and at the very start, the last
+//! targets are the keyframe's angles.
+//!
+//! The CPG time `t` is MuJoCo's simulation time (continuous across trials in continuous mode,
+//! from 0 in reset mode). The sensor differences frames over a separate clock that never
+//! resets, so `dt` is always the simulated time between the two frames (3.136 s within a
+//! trial, 2.496 s across a trial boundary).
+//!
+//! # Physics
+//! MuJoCo integrates `physics_dt_s` substeps inside each control step with the `discrete`
+//! integrator (constraints and implicit damping solved together). The default 16 ms (2 substeps)
+//! passes every test of the crate and agrees with a 2 ms step within a few per cent (tripod
+//! distance, rest height, random gaits); 10.67 ms (3 substeps) costs 1.5× more for no visible
+//! gain. About 97% of a trial's time is inside `mj_step`. See `assets/mantis.xml` for the motor,
+//! contact and friction choices.
+//!
+//! Linear slicing (`slices = s > 1`) splits each control step's substeps into `s` equal groups;
+//! group `k` servos to `start + k/s · (target − start)`, `start` being the angle measured at the
+//! step's start (the release uses `s = 1`; Webots would spend `s` whole steps on it).
+//!
+//! # Faults
+//! A MuJoCo warning (bad qpos/qvel/qacc/ctrl, full contact or constraint buffer), a non-finite
+//! or absurd state (speed above `fault_speed_limit`, body above `fault_height_limit_m` or 1 m
+//! below the ground) or a non-finite controller output ends the trial at once with distance 0
+//! and `fault = Some(reason)`, puts the robot back in its keyframe (the clock and the pose
+//! history go on) and is counted in [`Simulator::faults`]. MuJoCo's own console messages are
+//! silenced ([`silence_mujoco_log`]); nothing panics.
 //!
 //! # The model's naming convention
 //! Any MJCF works if it has a root body `torso` with a free joint, hinge joints

@@ -306,3 +306,43 @@ fn a_users_model_loads_by_path_and_bad_models_give_one_line_errors() {
         let _ = std::fs::remove_file(p);
     }
 }
+
+#[test]
+fn continuous_mode_recentres_only_beyond_the_distance_and_slicing_still_walks() {
+    let cfg = SimConfig {
+        recentre_distance_m: 5.0,
+        ..SimConfig::default()
+    };
+    let mut s = sim(cfg);
+    let mut trace = Vec::new();
+    let r1 = s.run_trial_traced(&mut tripod_gait(), &mut trace);
+    assert!(r1.distance_m > 5.0);
+    let end_x = s.body_pose().0[0];
+    let r2 = s.run_trial_traced(&mut tripod_gait(), &mut trace);
+    // Trial 2 started back at the origin (x, y), height and pose untouched.
+    let first = &trace[470];
+    assert!(
+        first.body_pos[0] < 0.2 && first.body_pos[0] > -0.2,
+        "{:?}",
+        first.body_pos
+    );
+    assert!(end_x > 5.0, "trial 1 ended at x = {end_x}");
+    assert!(r2.distance_m > 3.0);
+    // Within the distance nothing moves the robot: trial 2 of a default run starts where trial 1
+    // ended.
+    let mut s = sim(SimConfig::default());
+    s.run_trial(&mut tripod_gait());
+    let end = s.body_pose().0;
+    let mut trace = Vec::new();
+    s.run_trial_traced(&mut tripod_gait(), &mut trace);
+    assert!((trace[0].body_pos[0] - end[0]).abs() < 0.1);
+
+    let mut s = sim(SimConfig {
+        slices: 2,
+        mode: TrialMode::Reset,
+        ..SimConfig::default()
+    });
+    let r = s.run_trial(&mut tripod_gait());
+    assert_eq!(r.fault, None);
+    assert!(r.distance_m > 3.0, "{r:?}");
+}
