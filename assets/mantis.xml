@@ -5,7 +5,9 @@
   Naming convention (a user's own hexapod must follow it to load in scope-sim):
     legs      RP RM RA LP LM LA (R/L = right/left side, P/M/A = rear/middle/front)
     joints    <LEG>_coxa, <LEG>_femur, <LEG>_tibia   (hinges)
-    actuators <LEG>C, <LEG>F, <LEG>T                  (velocity actuators on those joints, e.g. RPC)
+    actuators <LEG>C, <LEG>F, <LEG>T                  (velocity actuators on those joints, e.g. RPC;
+                                                       position actuators work too: their kp is
+                                                       set to P * kv at load)
     feet      geoms named <LEG>_foot                  (for the trace and the contact flags)
     root      a body named "torso" whose first joint is a free joint
     keyframe  the first keyframe is the initial pose (the reset pose)

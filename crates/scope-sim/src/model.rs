@@ -33,6 +33,8 @@ pub(crate) struct Layout {
     pub root_dof: usize,
     /// The keyframe's joint angles, motor order.
     pub key_angles: [f64; MOTORS],
+    /// The actuators are position servos (`biasprm[1] != 0`): ctrl is a target angle.
+    pub position_servo: bool,
 }
 
 fn describe(path: Option<&Path>) -> String {
@@ -77,7 +79,7 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
     let mut model = Box::new(model);
     let layout =
         find_layout(&model).map_err(|reason| SimError::ModelConvention { path: what, reason })?;
-    apply_overrides(&mut model, cfg);
+    apply_overrides(&mut model, &layout, cfg);
     Ok((model, layout))
 }
 
@@ -102,6 +104,7 @@ fn find_layout(m: &MjModel) -> Result<Layout, String> {
         root_qpos: m.jnt_qposadr()[root] as usize,
         root_dof: m.jnt_dofadr()[root] as usize,
         key_angles: [0.0; MOTORS],
+        position_servo: false,
     };
     for i in 0..MOTORS {
         let jn = joint_name(i);
@@ -123,6 +126,15 @@ fn find_layout(m: &MjModel) -> Result<Layout, String> {
         }
         lay.joint_id[i] = j;
         lay.actuator_id[i] = a;
+        let pos = m.actuator_biasprm()[a][1] != 0.0;
+        if i > 0 && pos != lay.position_servo {
+            return Err(format!(
+                "actuator {} is a {} servo, unlike RPC",
+                MOTOR_NAMES[i],
+                if pos { "position" } else { "velocity" }
+            ));
+        }
+        lay.position_servo = pos;
         lay.qpos_adr[i] = m.jnt_qposadr()[j] as usize;
         lay.dof_adr[i] = m.jnt_dofadr()[j] as usize;
     }
@@ -144,8 +156,12 @@ fn find_layout(m: &MjModel) -> Result<Layout, String> {
     Ok(lay)
 }
 
-fn apply_overrides(model: &mut MjModel, cfg: &SimConfig) {
+fn apply_overrides(model: &mut MjModel, lay: &Layout, cfg: &SimConfig) {
     let dt = cfg.effective_physics_dt_s();
+    let (ng, nb) = (
+        mujoco_rs::mujoco_c::mjNGAIN as usize,
+        mujoco_rs::mujoco_c::mjNBIAS as usize,
+    );
     // SAFETY: we write plain numbers into arrays of the sizes the model reports, before any
     // mjData exists for this model.
     unsafe {
@@ -156,17 +172,24 @@ fn apply_overrides(model: &mut MjModel, cfg: &SimConfig) {
                 *m.geom_friction.add(3 * g) = mu;
             }
         }
-        if let Some(kv) = cfg.actuator_kv {
-            let (ng, nb) = (
-                mujoco_rs::mujoco_c::mjNGAIN as usize,
-                mujoco_rs::mujoco_c::mjNBIAS as usize,
-            );
-            for a in 0..m.nu as usize {
-                // A velocity actuator: force = gain·ctrl + bias = kv·ctrl − kv·qdot.
+        for &a in &lay.actuator_id {
+            // Velocity servo: force = kv·ctrl − kv·qdot (gainprm[0] = kv, biasprm[2] = −kv).
+            // Position servo: force = kp·ctrl − kp·q − kv·qdot with kp = P·kv, the same
+            // Webots-like servo with ctrl = the velocity-limited target (see sim.rs).
+            let kv = match cfg.actuator_kv {
+                Some(kv) => {
+                    *m.actuator_forcelimited.add(a) = false;
+                    kv
+                }
+                None => -*m.actuator_biasprm.add(nb * a + 2),
+            };
+            if lay.position_servo {
+                *m.actuator_gainprm.add(ng * a) = cfg.servo_p * kv;
+                *m.actuator_biasprm.add(nb * a + 1) = -cfg.servo_p * kv;
+            } else {
                 *m.actuator_gainprm.add(ng * a) = kv;
-                *m.actuator_biasprm.add(nb * a + 2) = -kv;
-                *m.actuator_forcelimited.add(a) = false;
             }
+            *m.actuator_biasprm.add(nb * a + 2) = -kv;
         }
     }
 }

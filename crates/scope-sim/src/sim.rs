@@ -315,7 +315,11 @@ impl Simulator {
                 } else {
                     start[i] + frac * (targets[i] - start[i])
                 };
-                c[self.lay.actuator_id[i]] = (p * (tgt - q[i])).clamp(-vmax, vmax);
+                c[self.lay.actuator_id[i]] = if self.lay.position_servo {
+                    tgt.clamp(q[i] - vmax / p, q[i] + vmax / p)
+                } else {
+                    (p * (tgt - q[i])).clamp(-vmax, vmax)
+                };
             }
             let t0 = std::time::Instant::now();
             self.data.step();

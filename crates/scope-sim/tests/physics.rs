@@ -270,6 +270,19 @@ fn a_users_model_loads_by_path_and_bad_models_give_one_line_errors() {
         b.run_trial(&mut tripod_gait())
     );
 
+    // The same robot with position actuators (kp is set to servo_p·kv at load) walks too.
+    let xml = BUILTIN_MODEL_XML
+        .replace("<velocity kv=", "<position kp=\"1\" kv=")
+        .replace("<velocity name=", "<position name=");
+    let pos = temp_model("position", &xml);
+    let mut s = sim(SimConfig {
+        model: Some(pos.clone()),
+        ..SimConfig::default()
+    });
+    let r = s.run_trial(&mut tripod_gait());
+    assert!(r.fault.is_none() && r.distance_m > 3.0, "{r:?}");
+    let _ = std::fs::remove_file(pos);
+
     let missing = SimConfig {
         model: Some("/nonexistent/robot.xml".into()),
         ..SimConfig::default()
