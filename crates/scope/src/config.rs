@@ -365,7 +365,12 @@ mod tests {
 
         let mut c = Config::default();
         c.run.generations = 0;
-        assert!(c.validate().unwrap_err().to_string().contains("run.generations"));
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("run.generations")
+        );
 
         let mut c = Config::default();
         c.ga.tournament = c.ga.population + 1;

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use scope_evo::SteadyStateGa;
-use scope_sim::{Simulator, SimSnapshot, TrialResult};
+use scope_sim::{SimSnapshot, Simulator, TrialResult};
 use serde::{Deserialize, Serialize};
 
 use crate::Interrupted;

@@ -53,7 +53,10 @@ pub struct LinearPolicy {
 
 enum Input {
     Compressed(Box<Compressor>),
-    Raw { reduction: RawReduction, frames: usize },
+    Raw {
+        reduction: RawReduction,
+        frames: usize,
+    },
 }
 
 impl LinearPolicy {
@@ -215,8 +218,16 @@ mod tests {
                                 .cos();
                     }
                 }
-                let a = if u == 0 { (1.0 / n as f64).sqrt() } else { (2.0 / n as f64).sqrt() };
-                let b = if v == 0 { (1.0 / m as f64).sqrt() } else { (2.0 / m as f64).sqrt() };
+                let a = if u == 0 {
+                    (1.0 / n as f64).sqrt()
+                } else {
+                    (2.0 / n as f64).sqrt()
+                };
+                let b = if v == 0 {
+                    (1.0 / m as f64).sqrt()
+                } else {
+                    (2.0 / m as f64).sqrt()
+                };
                 let coef = a * b * s;
                 let j = 9 * u + v;
                 let want = genome[j] * coef + genome[54 + j];
@@ -267,7 +278,11 @@ mod tests {
                                     w[i] * x[i] + b[i]
                                 })
                                 .sum();
-                            if red == RawReduction::Mean { s / 50.0 } else { s }
+                            if red == RawReduction::Mean {
+                                s / 50.0
+                            } else {
+                                s
+                            }
                         }
                     };
                     assert!((out[j] - want).abs() < 1e-9, "{red:?} j={j}");

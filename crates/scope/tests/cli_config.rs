@@ -49,7 +49,14 @@ fn config_show_prints_the_resolved_preset_with_overrides() {
     assert!(out.contains("generations = 5000"), "{out}");
     assert!(out.contains("population = 100"), "{out}");
     let (code, out, _) = scope(&[
-        "config", "show", "--preset", "quick", "--generations", "7", "--mode", "reset",
+        "config",
+        "show",
+        "--preset",
+        "quick",
+        "--generations",
+        "7",
+        "--mode",
+        "reset",
     ]);
     assert_eq!(code, 0);
     assert!(out.contains("generations = 7"), "{out}");
@@ -90,13 +97,7 @@ fn mutation_rate_outside_unit_interval_is_a_one_line_error() {
 fn unknown_preset_and_method_are_one_line_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    let (code, _, err) = scope(&[
-        "evolve",
-        "--preset",
-        "nope",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (code, _, err) = scope(&["evolve", "--preset", "nope", "--out", out.to_str().unwrap()]);
     assert_one_line_error(code, &err, &["nope", "paper", "quick"]);
     let (code, _, err) = scope(&[
         "evolve",

@@ -77,7 +77,8 @@ fn assert_same_files(a: &Path, b: &Path) {
             "{f} differs"
         );
     }
-    let sa: RunSummary = serde_json::from_slice(&fs::read(a.join("summary.json")).unwrap()).unwrap();
+    let sa: RunSummary =
+        serde_json::from_slice(&fs::read(a.join("summary.json")).unwrap()).unwrap();
     let mut sb: RunSummary =
         serde_json::from_slice(&fs::read(b.join("summary.json")).unwrap()).unwrap();
     sb.timing = sa.timing.clone();

@@ -71,11 +71,20 @@ impl CompareObserver for Bars {
                     run.method, run.index, run.seed
                 )
             }
-            Err(e) => format!("{} run {} (seed {}): FAILED: {e}", run.method, run.index, run.seed),
+            Err(e) => format!(
+                "{} run {} (seed {}): FAILED: {e}",
+                run.method, run.index, run.seed
+            ),
         };
         let ended = self.runs_ended.fetch_add(1, Ordering::Relaxed) + 1;
-        self.bar.set_prefix(format!("runs {ended}/{}", self.runs_total));
-        self.bar.println(line);
+        self.bar
+            .set_prefix(format!("runs {ended}/{}", self.runs_total));
+        // A hidden bar (stderr is not a terminal) drops println: log the line plainly.
+        if self.bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            self.bar.println(line);
+        }
     }
 }
 
@@ -105,9 +114,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let total = spec.evaluations_per_run() * (spec.runs * spec.methods.len()) as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {percent}% evals {pos}/{len} {msg} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {percent}% evals {pos}/{len} {msg} ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let bars = Bars {
         bar,
@@ -119,7 +130,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     eprintln!(
         "compare: {} x {} runs of {} generations, {jobs} at a time -> {}",
-        spec.methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(","),
+        spec.methods
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(","),
         spec.runs,
         spec.config.run.generations,
         args.out.display()
@@ -152,7 +167,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if !args.no_report {
-        eprintln!("compare: report -> {}", args.out.join("report.md").display());
+        let (rep, files) =
+            scope::report::write_report(&args.out, &scope::report::ReportOptions::default())
+                .context("report")?;
+        for w in &rep.warnings {
+            eprintln!("warning: {w}");
+        }
+        super::report::print_summary(&rep);
+        eprintln!("compare: report -> {}", files.markdown.display());
     }
     Ok(())
 }

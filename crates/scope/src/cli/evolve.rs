@@ -38,11 +38,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let total = cfg.run.generations;
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] gen {pos}/{len} {msg} ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{prefix} [{bar:30}] gen {pos}/{len} {msg} ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
     );
     bar.set_prefix(format!("{} seed {}", cfg.run.method, cfg.run.seed));
     let started = std::time::Instant::now();

@@ -32,6 +32,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let (rep, files) = report::write_report(&args.dir, &opts)
         .with_context(|| format!("scope report {}", args.dir.display()))?;
+    print_summary(&rep);
+    for w in &rep.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mut written = vec![files.markdown, files.stats];
+    written.extend(files.svg);
+    written.extend(files.png);
+    for w in written {
+        println!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
+/// Prints the headline numbers of a report: per method the runs and final mean, per comparison
+/// the one-sided Mann-Whitney test on the final best-so-far, and the skipped runs.
+pub fn print_summary(rep: &report::Report) {
     for m in &rep.methods {
         let fin = m
             .final_generation
@@ -54,14 +70,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for s in &rep.skipped {
         println!("skipped {}: {}", s.path, s.reason);
     }
-    for w in &rep.warnings {
-        eprintln!("warning: {w}");
-    }
-    let mut written = vec![files.markdown, files.stats];
-    written.extend(files.svg);
-    written.extend(files.png);
-    for w in written {
-        println!("wrote {}", w.display());
-    }
-    Ok(())
 }

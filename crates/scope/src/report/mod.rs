@@ -338,6 +338,42 @@ fn pair_test(a: &[f64], b: &[f64], bootstrap: usize, seed: u64) -> Result<PairTe
     })
 }
 
+/// Trials replayed on a best genome's page.
+pub const REPLAY_TRIALS: usize = 3;
+
+/// Writes `DIR/<method>/`[`REPLAY_FILE`] for the best run of every method (by best-so-far), so
+/// the report can link a replay of what evolution found. Rewritten every time, since the best
+/// run changes as runs finish; a genome that cannot be replayed costs its page (a warning),
+/// not the report.
+fn write_best_replays(tree: &RunTree) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for m in &tree.methods {
+        let Some(best) = m
+            .runs
+            .iter()
+            .max_by(|a, b| a.best_so_far.total_cmp(&b.best_so_far))
+        else {
+            continue;
+        };
+        let genome = tree
+            .dir
+            .join(&m.name)
+            .join(format!("run-{}", best.index))
+            .join(crate::evolve::files::BEST);
+        let page = tree.dir.join(&m.name).join(REPLAY_FILE);
+        let result = crate::evolve::BestGenome::read(&genome)
+            .map_err(|e| e.to_string())
+            .and_then(|g| crate::replay::render_best(&g, REPLAY_TRIALS).map_err(|e| e.to_string()))
+            .and_then(|html| {
+                crate::io::write_atomic(&page, html.as_bytes()).map_err(|e| e.to_string())
+            });
+        if let Err(e) = result {
+            warnings.push(format!("{}: replay not written: {e}", page.display()));
+        }
+    }
+    warnings
+}
+
 /// Computes the whole report from a loaded tree.
 pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportError> {
     if opts.bootstrap == 0 {
@@ -508,7 +544,9 @@ pub fn write_report(
     opts: &ReportOptions,
 ) -> Result<(Report, ReportFiles), ReportError> {
     let tree = load_tree(dir)?;
+    let replay_warnings = write_best_replays(&tree);
     let mut report = analyse(&tree, opts)?;
+    report.warnings.extend(replay_warnings);
     let io_err = |path: &Path| {
         let path = path.display().to_string();
         move |source| ReportError::Io { path, source }
