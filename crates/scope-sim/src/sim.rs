@@ -3,7 +3,7 @@
 use std::sync::Once;
 
 use mujoco_rs::mujoco_c::{mjtState, mjtWarning};
-use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel};
+use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel};
 use serde::{Deserialize, Serialize};
 
 use crate::gait::cpg_target;
@@ -104,8 +104,14 @@ pub(crate) struct Probe {
 static QUIET: Once = Once::new();
 
 /// Drops MuJoCo's warnings and infos (faults are detected from `mjData.warning` and reported in
-/// [`TrialResult::fault`]); they would otherwise go to stderr and `MUJOCO_LOG.TXT`.
-fn quiet_handler(_msg: &MjLogMessage) {}
+/// [`TrialResult::fault`]); they would otherwise go to stderr and `MUJOCO_LOG.TXT`. A MuJoCo
+/// error (fatal: MuJoCo then ends the process) is still printed, on one line.
+fn quiet_handler(msg: &MjLogMessage) {
+    if msg.level() == MjtLogLevel::mjLOG_ERROR {
+        // MuJoCo formats its own messages in ASCII, so reading the subject cannot fail.
+        eprintln!("error: MuJoCo: {}", msg.subject().replace('\n', " "));
+    }
+}
 
 /// Silences MuJoCo's console and log-file output, once per process. [`Simulator::new`] calls it;
 /// call it yourself before using MuJoCo from several threads by other means.
@@ -266,7 +272,9 @@ impl Simulator {
         for _ in 0..steps {
             let start = self.joint_angles();
             let targets = self.targets;
-            if let Some(f) = self.physics_step(&start, &targets) {
+            let fault = self.physics_step(&start, &targets);
+            self.clock_s += self.cfg.control_dt_s;
+            if let Some(f) = fault {
                 self.fault_reset();
                 return Some(f);
             }
