@@ -1,4 +1,6 @@
 //! Bad inputs are typed errors naming the value, never panics.
+// Index loops mirror the formulas (C[u, v], X[x, y]) and read better than iterator chains here.
+#![allow(clippy::needless_range_loop)]
 
 use scope_dct::*;
 

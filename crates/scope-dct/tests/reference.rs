@@ -1,5 +1,7 @@
 //! scope-dct against independent references: the literal formula, scipy, Parseval, round
 //! trips, least squares and separability.
+// Index loops mirror the formulas (C[u, v], X[x, y]) and read better than iterator chains here.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -301,7 +303,7 @@ fn energy_ratio_is_the_kept_share_and_monotone() {
         }
     }
     assert_eq!(
-        retained_energy_ratio(&vec![0.0; 12], 3, 4, 1, 1).unwrap(),
+        retained_energy_ratio(&[0.0; 12], 3, 4, 1, 1).unwrap(),
         1.0
     );
 }

@@ -1,4 +1,6 @@
 //! Properties of the selections and orderings of `Compressor`.
+// Index loops mirror the formulas (C[u, v], X[x, y]) and read better than iterator chains here.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -121,7 +123,7 @@ fn frozen_mask_stays_and_unfrozen_mask_follows_the_input() {
     let a = random(N * M, 4);
     // An input whose largest coefficients sit elsewhere: a high-frequency pattern.
     let b: Vec<f64> = (0..N * M)
-        .map(|i| if (i % M) % 2 == 0 { 1.0 } else { -1.0 } * ((i / M) as f64 - 2.5))
+        .map(|i| if (i % M).is_multiple_of(2) { 1.0 } else { -1.0 } * ((i / M) as f64 - 2.5))
         .collect();
     let cand = (N, M); // choose from the whole matrix
     let mut frozen = Compressor::new(

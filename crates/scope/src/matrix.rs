@@ -262,7 +262,7 @@ mod tests {
             5e-324,
             123456789.125,
             1e16,
-            9.999999999999999e15,
+            1e16 - 2.0, // the largest double below 1e16: still plain notation
             std::f64::consts::PI,
             -1e-5,
             0.0,
