@@ -102,6 +102,7 @@ pub(crate) struct Probe {
 }
 
 static QUIET: Once = Once::new();
+static LOAD_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// Drops MuJoCo's warnings and infos (faults are detected from `mjData.warning` and reported in
 /// [`TrialResult::fault`]); they would otherwise go to stderr and `MUJOCO_LOG.TXT`. A MuJoCo
@@ -137,7 +138,12 @@ impl Simulator {
     pub fn new(cfg: &SimConfig) -> Result<Self, SimError> {
         cfg.validate()?;
         silence_mujoco_log();
-        let (model, lay) = model::load(cfg)?;
+        let (model, lay) = {
+            // The MJCF parser and compiler use process-wide state in some MuJoCo versions;
+            // loading one model at a time costs a few ms per simulator and rules that out.
+            let _guard = LOAD_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+            model::load(cfg)?
+        };
         let data = MjData::try_new(model).map_err(|e| SimError::ModelLoad {
             path: cfg
                 .model

@@ -359,3 +359,24 @@ fn continuous_mode_recentres_only_beyond_the_distance_and_slicing_still_walks() 
     assert_eq!(r.fault, None);
     assert!(r.distance_m > 3.0, "{r:?}");
 }
+
+#[test]
+fn simulators_in_parallel_threads_give_the_same_results_as_one_thread() {
+    let cfg = SimConfig {
+        trial_steps: 150,
+        ..SimConfig::default()
+    };
+    let serial: Vec<_> = (0..4).map(|seed| run_n(&cfg, 2, seed).0).collect();
+    let parallel: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|seed| {
+                s.spawn({
+                    let cfg = cfg.clone();
+                    move || run_n(&cfg, 2, seed).0
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(serial, parallel);
+}
