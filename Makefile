@@ -1,13 +1,15 @@
 # The two commands of the README, plus the pieces they are made of. Every target that builds
-# first makes sure the pinned MuJoCo library is in target/mujoco/lib (fetched once from PyPI).
+# first runs scripts/setup.sh: the system packages the build needs (if missing) and the pinned
+# MuJoCo library in target/mujoco/lib (fetched once from PyPI).
 
 CARGO ?= cargo
 
 .PHONY: demo test mujoco bench lint
 
-## Evolve SCOPE and the raw-input baseline on the quick preset and write a report.
+## Evolve SCOPE and the raw-input baseline on the quick preset (4 runs each, 500 generations,
+## all cores) and write runs/quick/report.md. Re-running resumes unfinished runs.
 demo: mujoco
-	$(CARGO) run --release -p scope -- dct --input docs/example-pose.csv --keep 6x9 --out target/demo-coefficients.csv
+	$(CARGO) run --release -p scope -- compare --preset quick --runs 4 --out runs/quick
 
 ## The whole test suite (what CI runs).
 test: mujoco
@@ -22,5 +24,6 @@ lint: mujoco
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
+## System packages (if missing) and the pinned MuJoCo library.
 mujoco:
-	@scripts/fetch-mujoco.sh
+	@scripts/setup.sh
