@@ -66,6 +66,14 @@ pub enum SlurmError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The folder already holds a different experiment.
+    #[error("{dir} holds another experiment ({why}); use a new --out, or --force to rewrite it")]
+    OtherExperiment {
+        /// The output folder.
+        dir: String,
+        /// What differs.
+        why: String,
+    },
     /// `sbatch` could not be run or refused the script.
     #[error("sbatch: {0}")]
     Submit(String),
@@ -529,20 +537,67 @@ impl ArrayJob {
         s
     }
 
+    /// Why the spec at `path` is not this job's experiment; `None` if there is none or it is
+    /// the same.
+    fn differs_from(&self, path: &Path) -> Option<String> {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return None,
+            Err(e) => return Some(format!("cannot read {SPEC_FILE}: {e}")),
+        };
+        let old: CompareSpec = match toml::from_str(&text) {
+            Ok(s) => s,
+            Err(e) => return Some(format!("{SPEC_FILE} is not readable: {}", e.message())),
+        };
+        let new = self.compare_spec();
+        if old.methods != new.methods {
+            Some(format!(
+                "methods {:?}, not {:?}",
+                names(&old.methods),
+                names(&new.methods)
+            ))
+        } else if old.runs != new.runs {
+            Some(format!("{} runs per method, not {}", old.runs, new.runs))
+        } else if old.seed_base != new.seed_base {
+            Some(format!(
+                "seed base {}, not {}",
+                old.seed_base, new.seed_base
+            ))
+        } else if old.config != new.config {
+            Some(format!(
+                "config {}, not {}",
+                old.config.hash(),
+                new.config.hash()
+            ))
+        } else {
+            None
+        }
+    }
+
     /// Validates, then writes `DIR/config.toml`, `DIR/compare.toml` and `DIR/scope.sbatch`
     /// (each atomically; the script last, so a script on disk always has its config) and
     /// creates `DIR/logs/`.
-    pub fn write(&self) -> Result<Written, SlurmError> {
+    ///
+    /// Writing the same experiment again is allowed (it only rewrites the files: the runs
+    /// resume). A folder whose `compare.toml` describes another experiment (other methods,
+    /// runs, seeds or config) is refused unless `force`, so runs of two configs never mix.
+    pub fn write(&self, force: bool) -> Result<Written, SlurmError> {
         self.validate()?;
         let io = |p: &Path| {
             let path = p.display().to_string();
             move |source| SlurmError::Io { path, source }
         };
+        let spec = self.out_dir.join(SPEC_FILE);
+        if !force && let Some(why) = self.differs_from(&spec) {
+            return Err(SlurmError::OtherExperiment {
+                dir: self.out_dir.display().to_string(),
+                why,
+            });
+        }
         let logs = self.out_dir.join(LOG_DIR);
         std::fs::create_dir_all(&logs).map_err(io(&logs))?;
         let config = self.out_dir.join(CONFIG_FILE);
         write_atomic(&config, self.config.to_toml().as_bytes()).map_err(io(&config))?;
-        let spec = self.out_dir.join(SPEC_FILE);
         let spec_text = toml::to_string(&self.compare_spec())
             .map_err(|e| invalid("config", "(resolved)", &format!("cannot serialise: {e}")))?;
         write_atomic(&spec, spec_text.as_bytes()).map_err(io(&spec))?;
@@ -555,6 +610,10 @@ impl ArrayJob {
             spec,
         })
     }
+}
+
+fn names(methods: &[Method]) -> Vec<&'static str> {
+    methods.iter().map(|m| m.name()).collect()
 }
 
 #[cfg(unix)]

@@ -148,7 +148,8 @@ fn seeds_near_u64_max_wrap_like_compare() {
 #[test]
 fn invalid_options_are_one_line_errors_naming_the_option() {
     let base = || job(Path::new("/scratch/exp"), 2, 1);
-    let cases: Vec<(&str, Box<dyn Fn(&mut ArrayJob)>)> = vec![
+    type Change = Box<dyn Fn(&mut ArrayJob)>;
+    let cases: Vec<(&str, Change)> = vec![
         ("--runs", Box::new(|j| j.runs = 0)),
         ("--methods", Box::new(|j| j.methods.clear())),
         (
@@ -200,7 +201,7 @@ fn write_leaves_a_self_contained_folder() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("exp");
     let j = job(&out, 2, 5);
-    let w = j.write().unwrap();
+    let w = j.write(false).unwrap();
     assert_eq!(w.sbatch, out.join("scope.sbatch"));
     assert!(out.join("logs").is_dir());
     assert_eq!(fs::read_to_string(&w.sbatch).unwrap(), j.sbatch_script());
@@ -218,7 +219,7 @@ fn write_leaves_a_self_contained_folder() {
     let spec: CompareSpec = toml::from_str(&fs::read_to_string(&w.spec).unwrap()).unwrap();
     assert_eq!(spec, j.compare_spec());
     // Rewriting replaces the files and leaves no temporary behind.
-    j.write().unwrap();
+    j.write(false).unwrap();
     let names: BTreeSet<String> = fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -228,6 +229,35 @@ fn write_leaves_a_self_contained_folder() {
         .map(|s| s.to_string())
         .collect();
     assert_eq!(names, want);
+
+    // Another experiment in the same folder is refused, in one line, unless forced.
+    let mut other = job(&out, 2, 6);
+    other.config.run.seed = 6;
+    let e = other.write(false).unwrap_err().to_string();
+    assert!(e.contains("seed base 5, not 6") && !e.contains('\n'), "{e}");
+    let mut more = job(&out, 3, 5);
+    more.config.run.seed = 5;
+    assert!(
+        more.write(false)
+            .unwrap_err()
+            .to_string()
+            .contains("2 runs per method, not 3")
+    );
+    let mut longer = j.clone();
+    longer.config.run.generations += 1;
+    assert!(
+        longer
+            .write(false)
+            .unwrap_err()
+            .to_string()
+            .contains("config sha256:")
+    );
+    assert_eq!(fs::read_to_string(&w.sbatch).unwrap(), j.sbatch_script());
+    other.write(true).unwrap();
+    assert_eq!(
+        fs::read_to_string(&w.sbatch).unwrap(),
+        other.sbatch_script()
+    );
 }
 
 // ---- the batch script, run by bash ---------------------------------------------------------
@@ -305,7 +335,7 @@ fn setup(mode: &str, runs: usize, seed_base: u64) -> (tempfile::TempDir, ArrayJo
     let tmp = tempfile::tempdir().unwrap();
     let mut j = job(&tmp.path().join("exp"), runs, seed_base);
     j.scope_bin = fake_bin(tmp.path(), mode);
-    j.write().unwrap();
+    j.write(false).unwrap();
     (tmp, j)
 }
 

@@ -45,6 +45,10 @@ pub struct Args {
     /// The scope executable the tasks run (default: this one). Must be visible on the nodes.
     #[arg(long)]
     pub scope_bin: Option<PathBuf>,
+    /// Rewrite the folder even if it holds another experiment (other methods, runs, seeds or
+    /// config).
+    #[arg(long)]
+    pub force: bool,
     /// Submit the array with sbatch and print the job id.
     #[arg(long)]
     pub submit: bool,
@@ -86,7 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         signal_secs: args.signal_secs,
         job_name: args.job_name.clone(),
     };
-    let written = job.write()?;
+    let written = job.write(args.force)?;
     let tasks = job.task_count();
     eprintln!(
         "slurm: wrote {} ({tasks} array tasks: {} x {} runs of {} generations, seeds {}..={}, --time={} per attempt)",
