@@ -40,6 +40,8 @@ pub struct TrialResult {
 /// counters.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct SimSnapshot {
+    /// The configuration of the simulator that took the snapshot (a restore needs the same).
+    pub config: SimConfig,
     /// MuJoCo's compile signature of the model the state belongs to.
     pub model_signature: u64,
     /// The state vector of `mj_getState` with the full integration spec.
@@ -524,6 +526,7 @@ impl Simulator {
     pub fn snapshot(&self) -> SimSnapshot {
         let spec = mjtState::mjSTATE_INTEGRATION as u32;
         SimSnapshot {
+            config: self.cfg.clone(),
             model_signature: self.data.model().signature(),
             physics: self.data.state(spec).to_vec(),
             history: self.history.clone(),
@@ -540,6 +543,11 @@ impl Simulator {
     /// then continues bit-identically.
     pub fn restore(&mut self, s: &SimSnapshot) -> Result<(), SimError> {
         let spec = mjtState::mjSTATE_INTEGRATION as u32;
+        if s.config != self.cfg {
+            return Err(SimError::Snapshot(
+                "it was taken with another [sim] configuration".into(),
+            ));
+        }
         if s.model_signature != self.data.model().signature() {
             return Err(SimError::Snapshot(
                 "it belongs to another robot model".into(),

@@ -202,7 +202,7 @@ fn snapshot_restore_mid_run_continues_bit_identically() {
         ..SimConfig::default()
     });
     let err = c.restore(&snap).unwrap_err().to_string();
-    assert!(err.contains("history"), "{err}");
+    assert!(err.contains("another [sim] configuration"), "{err}");
 }
 
 #[test]
