@@ -44,8 +44,10 @@ work=$(mktemp -d /tmp/scope-slurm-smoke.XXXXXX)
 pids=()      # daemons we started, stopped in reverse order
 job_id=''
 bumper=''
+compare_pid=''
 cleanup() {
   set +e
+  if [ -n "$compare_pid" ]; then kill "$compare_pid" 2>/dev/null; wait "$compare_pid" 2>/dev/null; fi
   if [ -n "$bumper" ]; then kill "$bumper" 2>/dev/null; wait "$bumper" 2>/dev/null; fi
   if [ -n "$job_id" ] && command -v scancel >/dev/null; then
     scancel "$job_id" 2>/dev/null
@@ -246,13 +248,35 @@ bumper=$!
 
 say "3. the same experiment uninterrupted, with scope compare (while the array runs)"
 ref="$work/reference"
-if "$scope" compare --config "$tiny" --generations "$gens" --methods scope,raw --runs 2 --jobs 2 \
-  --no-report --out "$ref" >"$work/compare.log" 2>&1; then
+"$scope" compare --config "$tiny" --generations "$gens" --methods scope,raw --runs 2 --jobs 2 \
+  --no-report --out "$ref" >"$work/compare.log" 2>&1 &
+compare_pid=$!
+# `scope status` reads the tree while the array runs.
+count_state() { # count_state JSON STATE
+  printf '%s' "$1" | python3 -c 'import json,sys; t=json.load(sys.stdin); print(sum(m["counts"][sys.argv[1]] for m in t["methods"]))' "$2" 2>/dev/null
+}
+seen=''
+for _ in $(seq 1 30); do
+  mid=$("$scope" status --json "$cluster" 2>&1)
+  if [ "$(count_state "$mid" running)" -ge 1 ] 2>/dev/null; then
+    seen=$(count_state "$mid" running)
+    break
+  fi
+  sleep 2
+done
+if [ -n "$seen" ]; then
+  "$scope" status "$cluster"
+  ok "scope status while the array runs: $seen running"
+else
+  bad "scope status never saw a running run: $mid"
+fi
+if wait "$compare_pid"; then
   ok "scope compare (reference) finished"
 else
   tail -5 "$work/compare.log"
   bad "scope compare (reference)"
 fi
+compare_pid=''
 
 say "4. waiting for the array (at most ${SMOKE_ARRAY_TIMEOUT:-330} s)"
 deadline=$(($(date +%s) + ${SMOKE_ARRAY_TIMEOUT:-330}))
@@ -314,7 +338,7 @@ for method in scope raw; do
 done
 
 status=$("$scope" status --json "$cluster" 2>&1)
-fin=$(printf '%s' "$status" | python3 -c 'import json,sys; t=json.load(sys.stdin); print(sum(m["counts"]["finished"] for m in t["methods"]))' 2>/dev/null)
+fin=$(count_state "$status" finished)
 [ "$fin" = 4 ] && ok "scope status --json: 4 runs finished" || bad "scope status --json: finished = '${fin}': $status"
 
 report_out=$("$scope" report "$cluster" 2>&1)
