@@ -277,10 +277,10 @@ const FFT_COST: f64 = 2.0;
 /// Cost of the FFT kernel per element independent of `log2(len)`: the call, the copies of the
 /// fiber in and out, the scaling.
 ///
-/// With these constants the direct kernel wins when `k <= 2·log2(len) + 32`. Calibrated with
-/// `cargo bench -p scope-dct -- crossover` (N = 6, M = 64 / 450 / 2048): the measured
-/// crossover was at k2 ≈ 48–64 for all three lengths, i.e. rustdct's cost per element barely
-/// grows with the length in this range.
+/// With these constants the direct kernel wins when `k <= 2·log2(len) + 32` (44 at len 64, 49
+/// at 450, 54 at 2048). Calibrated with `cargo bench -p scope-dct -- crossover` (N = 6): the
+/// measured crossover was at k2 ≈ 40–48 for M = 64 and M = 450 and above 64 for M = 2048,
+/// i.e. rustdct's cost per element barely grows with the length in this range.
 const FFT_COPY_COST: f64 = 32.0;
 
 /// One axis of a plan: length, kept count, kernel and what the kernel needs.

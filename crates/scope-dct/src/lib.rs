@@ -72,9 +72,10 @@
 //! `D_N[:k1] · X · D_M[:k2]ᵀ`). [`Path::Auto`] (the default) uses the direct kernel on an axis
 //! when `k ≤ 2·log₂(len) + 32`, i.e. when only a few frequencies are kept, and orders the two
 //! axis passes so the larger reduction happens first. The rule comes from
-//! `cargo bench -p scope-dct -- crossover` on the development machine (N = 6; M = 64, 450,
-//! 2048): the direct path was faster up to k2 ≈ 48–64 at every M. For the paper's 6×450 → 6×9
-//! the partial path is several times faster than the FFT path; the medians are in the README.
+//! `cargo bench -p scope-dct -- crossover` on the development machine (N = 6): the direct
+//! path was faster up to k2 ≈ 40–48 at M = 64 and M = 450, and up to beyond 64 at M = 2048.
+//! For the paper's 6×450 → 6×9 the partial path is about 5× faster than the FFT path and a few
+//! hundred times faster than a dense matrix product; the medians are in the README.
 //!
 //! The direct kernel runs four lanes of partial sums per dot product, in AVX registers when the
 //! CPU has AVX (detected at run time) and in portable code otherwise, with the same operations

@@ -117,7 +117,8 @@ fn kernels_for(path: Path, len: usize, k: usize) -> Kernel {
 /// ```
 ///
 /// i.e. `C = D_N[:k1] · X · D_M[:k2]ᵀ`, the same numbers as
-/// `scipy.fft.dctn(X, norm="ortho")[:k1, :k2]` (to about 1e-15 relative). The transform is
+/// `scipy.fft.dctn(X, norm="ortho")[:k1, :k2]` (checked to 1e-12 relative against a committed
+/// scipy fixture). The transform is
 /// orthonormal: the full block keeps the energy, `Σ C² = Σ X²`.
 ///
 /// Planning allocates the basis rows / rustdct plans and all scratch space once;

@@ -216,3 +216,14 @@ fn energy_thresholds_are_checked() {
         Err(DctError::BlockTooLarge { .. })
     ));
 }
+
+#[test]
+fn plans_can_move_between_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Dct2Plan>();
+    send_sync::<Idct2Plan>();
+    send_sync::<Dct2Plan3d>();
+    send_sync::<Idct2Plan3d>();
+    send_sync::<Compressor>();
+    send_sync::<DctError>();
+}

@@ -302,10 +302,7 @@ fn energy_ratio_is_the_kept_share_and_monotone() {
             }
         }
     }
-    assert_eq!(
-        retained_energy_ratio(&[0.0; 12], 3, 4, 1, 1).unwrap(),
-        1.0
-    );
+    assert_eq!(retained_energy_ratio(&[0.0; 12], 3, 4, 1, 1).unwrap(), 1.0);
 }
 
 #[test]
