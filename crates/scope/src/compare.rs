@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Config, Method};
@@ -131,51 +130,35 @@ pub fn compare(
         // Validate once up front, so a bad config is one error rather than one per run.
         spec.run_config(id).validate()?;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| EvolveError::Ga(format!("cannot start {jobs} worker threads: {e}")))?;
     let ids = spec.run_ids(root);
-    enum End {
-        Done(RunSummary),
-        Failed(String),
-        Stopped,
-    }
-    let ends: Vec<End> = pool.install(|| {
-        ids.par_iter()
-            .with_max_len(1)
-            .map(|id| {
-                if stop.load(Ordering::SeqCst) != 0 {
-                    return End::Stopped;
-                }
-                let cfg = spec.run_config(id);
-                let mut obs = |b: &BatchInfo| observer.on_batch(id, b);
-                let result = evolve::run(
-                    &cfg,
-                    &id.dir,
-                    RunOptions {
-                        resume: true,
-                        force: false,
-                        stop: stop.clone(),
-                        observer: Some(&mut obs),
-                    },
-                );
-                match result {
-                    Ok(outcome) => {
-                        let s = outcome.summary().clone();
-                        observer.on_run_end(id, &Ok(outcome));
-                        End::Done(s)
-                    }
-                    Err(EvolveError::Interrupted(_)) => End::Stopped,
-                    Err(e) => {
-                        let msg = e.to_string();
-                        observer.on_run_end(id, &Err(msg.clone()));
-                        End::Failed(msg)
-                    }
-                }
-            })
-            .collect()
+    // A shared queue in run_ids order: J workers each take the next run, so runs start in
+    // order (run 0 of every method first) and a partial compare stays balanced.
+    let next = AtomicUsize::new(0);
+    let ends: Vec<std::sync::Mutex<Option<End>>> =
+        ids.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let worker = || {
+        loop {
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(id) = ids.get(i) else { break };
+            let end = if stop.load(Ordering::SeqCst) != 0 {
+                End::Stopped
+            } else {
+                run_one(spec, id, &stop, observer)
+            };
+            if let Ok(mut slot) = ends[i].lock() {
+                *slot = Some(end);
+            }
+        }
+    };
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1).min(ids.len().max(1)) {
+            s.spawn(worker);
+        }
     });
+    let ends: Vec<End> = ends
+        .into_iter()
+        .map(|m| m.into_inner().ok().flatten().unwrap_or(End::Stopped))
+        .collect();
     let mut out = CompareOutcome {
         finished: Vec::new(),
         failed: Vec::new(),
@@ -189,6 +172,46 @@ pub fn compare(
         }
     }
     Ok(out)
+}
+
+/// How one run of a compare ended.
+enum End {
+    Done(RunSummary),
+    Failed(String),
+    Stopped,
+}
+
+fn run_one(
+    spec: &CompareSpec,
+    id: &RunId,
+    stop: &Arc<AtomicUsize>,
+    observer: &dyn CompareObserver,
+) -> End {
+    let cfg = spec.run_config(id);
+    let mut obs = |b: &BatchInfo| observer.on_batch(id, b);
+    let result = evolve::run(
+        &cfg,
+        &id.dir,
+        RunOptions {
+            resume: true,
+            force: false,
+            stop: stop.clone(),
+            observer: Some(&mut obs),
+        },
+    );
+    match result {
+        Ok(outcome) => {
+            let s = outcome.summary().clone();
+            observer.on_run_end(id, &Ok(outcome));
+            End::Done(s)
+        }
+        Err(EvolveError::Interrupted(_)) => End::Stopped,
+        Err(e) => {
+            let msg = e.to_string();
+            observer.on_run_end(id, &Err(msg.clone()));
+            End::Failed(msg)
+        }
+    }
 }
 
 #[cfg(test)]

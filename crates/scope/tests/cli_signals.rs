@@ -47,7 +47,11 @@ fn signals_checkpoint_exit_75_and_resume_identically() {
     fs::write(&cfg, CONFIG).unwrap();
     let a = tmp.path().join("a");
     let out = evolve(&cfg, &a, &[]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 
     for sig in ["INT", "TERM", "USR1"] {
         let b = tmp.path().join(format!("b-{sig}"));
