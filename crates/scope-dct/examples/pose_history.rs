@@ -13,6 +13,12 @@
 //! The joint angles are slow sinusoids (periods of 70–95 s, a tripod phase pattern, a small
 //! second harmonic) inside the joint limits; velocity and acceleration are the finite
 //! differences the pose sensor computes, `(pos - previous pos) / dt` and `(vel - previous vel) / dt`.
+//!
+//! What it shows: with this layout most of the energy is *not* in the low temporal
+//! frequencies. Each row repeats the 9-column frame pattern (large joint-angle offsets next to
+//! small velocities and accelerations) every 9 columns, which puts the energy at v ≈ 100, 200,
+//! 300, 400 (2M/9 and its multiples), so the paper's 6×9 block keeps only a few percent of it
+//! and ρ ≥ 0.9 needs k2 ≈ 400.
 
 use std::f64::consts::PI;
 
