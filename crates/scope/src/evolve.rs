@@ -511,17 +511,17 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
     )?;
 
     let result = evolve_loop(cfg, &folder, &mut state, &mut policy, &hash, &mut opts);
-    if let Err(e) = &result {
-        if !matches!(e, EvolveError::Interrupted(_)) {
-            let mut p = folder.progress(
-                "failed",
-                state.ga.generation(),
-                cfg,
-                state.stats.evaluations,
-            );
-            p.error = Some(e.to_string());
-            let _ = folder.write_json(files::PROGRESS, &p);
-        }
+    if let Err(e) = &result
+        && !matches!(e, EvolveError::Interrupted(_))
+    {
+        let mut p = folder.progress(
+            "failed",
+            state.ga.generation(),
+            cfg,
+            state.stats.evaluations,
+        );
+        p.error = Some(e.to_string());
+        let _ = folder.write_json(files::PROGRESS, &p);
     }
     result
 }
@@ -627,7 +627,7 @@ fn evolve_loop(
             }
             .into());
         }
-        if !done && generation > 0 && generation % cfg.run.checkpoint_every == 0 {
+        if !done && generation > 0 && generation.is_multiple_of(cfg.run.checkpoint_every) {
             write_checkpoint(cfg, folder, st, hash)?;
         }
     }

@@ -55,7 +55,7 @@ fn signals_checkpoint_exit_75_and_resume_identically() {
 
     for sig in ["INT", "TERM", "USR1"] {
         let b = tmp.path().join(format!("b-{sig}"));
-        let mut child = evolve(&cfg, &b, &[])
+        let child = evolve(&cfg, &b, &[])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
