@@ -122,3 +122,38 @@ fn missing_config_file_is_a_one_line_error() {
     ]);
     assert_one_line_error(code, &err, &["/nonexistent/c.toml"]);
 }
+
+#[test]
+fn an_evolved_genome_replays_with_simulate() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "[run]\ngenerations = 2\n[ga]\npopulation = 4\ntournament = 4\n[sim]\ntrial_steps = 98\n",
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let (code, _, err) = scope(&[
+        "evolve",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--method",
+        "raw",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let best = out.join("best.json");
+    let (code, json, err) = scope(&["simulate", "--genome", best.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["source"].as_str().unwrap().contains("raw"), "{json}");
+    // The run's own [sim] table is used: its 98-step trials, not the default 470.
+    assert!(
+        (v["trial_s"].as_f64().unwrap() - 98.0 * 0.032).abs() < 1e-9,
+        "{json}"
+    );
+    // A file that is not a genome is a one-line error.
+    let (code, _, err) = scope(&["simulate", "--genome", cfg.to_str().unwrap()]);
+    assert_one_line_error(code, &err, &["not a best.json genome file"]);
+}

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use scope::evolve::BestGenome;
 use scope_sim::{
     ConstantGait, Controller, GAIT_PARAMS, MOTORS, SimConfig, Simulator, TraceRow, TrialMode,
     TrialResult,
@@ -30,6 +31,11 @@ pub struct SourceArgs {
     /// order RPC RPF RPT … LAT), as an array or as an object with a "params" array.
     #[arg(long, value_name = "P.json")]
     params: Option<PathBuf>,
+    /// A `best.json` written by `scope evolve`: the evolved policy, with the run's own config
+    /// (its [sim] table unless --config/--preset is given). Replayed on a fresh robot, so in
+    /// continuous mode its distance differs from the fitness it scored during the run.
+    #[arg(long, value_name = "best.json")]
+    genome: Option<PathBuf>,
 }
 
 /// Arguments of `scope simulate`.
@@ -70,20 +76,21 @@ pub enum ModeArg {
     Reset,
 }
 
-/// The controller to run, resolved from the arguments. (`--genome G.json` will add a variant
-/// holding a policy of the `scope` library.)
+/// The controller to run, resolved from the arguments.
 enum Source {
     Builtin(Gait),
     Params(PathBuf, Box<[f64; GAIT_PARAMS]>),
+    Genome(PathBuf, Box<BestGenome>),
 }
 
 impl Source {
     fn from_args(a: &SourceArgs) -> anyhow::Result<Source> {
-        match (&a.gait, &a.params) {
-            (Some(g), None) => Ok(Source::Builtin(*g)),
-            (None, Some(p)) => Ok(Source::Params(p.clone(), Box::new(read_params(p)?))),
+        match (&a.gait, &a.params, &a.genome) {
+            (Some(g), None, None) => Ok(Source::Builtin(*g)),
+            (None, Some(p), None) => Ok(Source::Params(p.clone(), Box::new(read_params(p)?))),
+            (None, None, Some(g)) => Ok(Source::Genome(g.clone(), Box::new(BestGenome::read(g)?))),
             // clap's group makes exactly one of them present.
-            _ => bail!("give exactly one of --gait or --params"),
+            _ => bail!("give exactly one of --gait, --params or --genome"),
         }
     }
 
@@ -92,11 +99,18 @@ impl Source {
             Source::Builtin(Gait::Tripod) => "gait tripod".into(),
             Source::Builtin(Gait::Stand) => "gait stand".into(),
             Source::Params(p, _) => format!("params {}", p.display()),
+            Source::Genome(p, g) => format!(
+                "genome {} ({}, generation {}, fitness {:.3} m during its run)",
+                p.display(),
+                g.method,
+                g.generation,
+                g.fitness
+            ),
         }
     }
 
-    fn controller(&self) -> Box<dyn Controller> {
-        match self {
+    fn controller(&self) -> anyhow::Result<Box<dyn Controller>> {
+        Ok(match self {
             Source::Builtin(Gait::Tripod) => Box::new(scope_sim::tripod_gait()),
             Source::Builtin(Gait::Stand) => {
                 let mid = [0.0, 60f64.to_radians(), (-127.5f64).to_radians()];
@@ -104,7 +118,8 @@ impl Source {
                 Box::new(ConstantGait::hold(&angles))
             }
             Source::Params(_, p) => Box::new(ConstantGait(**p)),
-        }
+            Source::Genome(_, g) => Box::new(g.policy()?),
+        })
     }
 }
 
@@ -140,11 +155,13 @@ pub fn read_params(path: &Path) -> anyhow::Result<[f64; GAIT_PARAMS]> {
     Ok(out)
 }
 
-fn sim_config(a: &Args) -> anyhow::Result<SimConfig> {
+fn sim_config(a: &Args, source: &Source) -> anyhow::Result<SimConfig> {
     let mut cfg = if let Some(path) = &a.config {
         scope::config::Config::from_file(path)?.sim
     } else if let Some(name) = &a.preset {
         scope::config::Config::preset(name)?.sim
+    } else if let Source::Genome(_, g) = source {
+        g.config.sim.clone()
     } else {
         SimConfig::default()
     };
@@ -170,9 +187,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--trials = {}: must be in 1..=1000000", args.trials);
     }
     let source = Source::from_args(&args.source)?;
-    let cfg = sim_config(&args)?;
+    let cfg = sim_config(&args, &source)?;
     let mut sim = Simulator::new(&cfg)?;
-    let mut ctrl = source.controller();
+    let mut ctrl = source.controller()?;
     let mut trace: Vec<TraceRow> = Vec::new();
     let mut results: Vec<TrialResult> = Vec::new();
     let t0 = Instant::now();
