@@ -6,7 +6,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use scope::compare::{self, CompareObserver, CompareSpec, RunId};
-use scope::config::Method;
 use scope::evolve::{BatchInfo, Outcome};
 
 use super::ConfigArgs;
@@ -91,12 +90,7 @@ impl CompareObserver for Bars {
 /// Runs `scope compare`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let config = args.config.resolve()?;
-    let methods = args
-        .methods
-        .iter()
-        .map(|m| Method::parse(m))
-        .collect::<Result<Vec<_>, _>>()
-        .context("--methods")?;
+    let methods = super::parse_methods(&args.methods)?;
     if args.runs == 0 {
         anyhow::bail!("--runs = 0: must be at least 1");
     }

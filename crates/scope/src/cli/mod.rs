@@ -84,6 +84,22 @@ impl ConfigArgs {
     }
 }
 
+/// Parses `--methods scope,raw` (already split at commas by clap), refusing duplicates.
+pub fn parse_methods(names: &[String]) -> anyhow::Result<Vec<scope::config::Method>> {
+    let mut out = Vec::new();
+    for n in names {
+        let m = scope::config::Method::parse(n).context("--methods")?;
+        if out.contains(&m) {
+            anyhow::bail!("--methods: `{n}` is given twice");
+        }
+        out.push(m);
+    }
+    if out.is_empty() {
+        anyhow::bail!("--methods: give at least one of scope, raw");
+    }
+    Ok(out)
+}
+
 /// Registers SIGINT, SIGTERM and SIGUSR1: the first sets the returned flag to the signal's
 /// number (runs checkpoint and stop at their next batch boundary); a second SIGINT or SIGTERM
 /// exits at once.

@@ -3,7 +3,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use scope::config::Method;
 use scope::slurm::{self, ArrayJob, TimeLimit};
 
 use super::ConfigArgs;
@@ -65,12 +64,7 @@ fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // `--seed` / `--seed-base` is the seed of run 0: run i of every method uses seed + i.
     let config = args.config.resolve()?;
-    let methods = args
-        .methods
-        .iter()
-        .map(|m| Method::parse(m))
-        .collect::<Result<Vec<_>, _>>()
-        .context("--methods")?;
+    let methods = super::parse_methods(&args.methods)?;
     let time_limit = TimeLimit::parse(&args.time)?;
     let scope_bin = match &args.scope_bin {
         Some(p) => absolute(p)?,
