@@ -36,6 +36,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let stop = super::stop_flag()?;
     let total = cfg.run.generations;
+    let every = cfg.run.checkpoint_every;
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] gen {pos}/{len} {msg} ETA {eta}")
@@ -49,10 +50,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let base = *first_evals.get_or_insert(b.evaluations - b.batch_evaluations);
         let rate = (b.evaluations - base) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         bar.set_position(b.generation);
-        bar.set_message(format!(
+        let msg = format!(
             "{rate:.0} evals/s  best {:.2} m  mean {:.2} m",
             b.best_so_far, b.batch_mean
-        ));
+        );
+        // Without a terminal (a cluster log, a pipe) the bar is hidden: log a line at every
+        // checkpoint interval instead.
+        if bar.is_hidden() && b.generation.is_multiple_of(every) {
+            eprintln!("gen {}/{}  {msg}", b.generation, b.generations);
+        }
+        bar.set_message(msg);
     };
     let result = evolve::run(
         &cfg,
