@@ -330,6 +330,22 @@ fn to_json<T: Serialize>(v: &T) -> Vec<u8> {
     s
 }
 
+impl Progress {
+    /// The progress record of this process, now.
+    fn now(state: &str, generation: u64, cfg: &Config, evaluations: u64) -> Progress {
+        Progress {
+            state: state.into(),
+            generation,
+            generations: cfg.run.generations,
+            evaluations,
+            pid: std::process::id(),
+            host: host_name(),
+            updated_unix: now_unix(),
+            error: None,
+        }
+    }
+}
+
 struct RunFolder {
     dir: PathBuf,
 }
@@ -342,20 +358,6 @@ impl RunFolder {
     fn write_json<T: Serialize>(&self, name: &str, v: &T) -> Result<(), EvolveError> {
         let p = self.path(name);
         write_atomic(&p, &to_json(v)).map_err(io_err(&p))
-    }
-
-    fn progress(&self, state: &str, generation: u64, cfg: &Config, evaluations: u64) -> Progress {
-        let _ = self;
-        Progress {
-            state: state.into(),
-            generation,
-            generations: cfg.run.generations,
-            evaluations,
-            pid: std::process::id(),
-            host: host_name(),
-            updated_unix: now_unix(),
-            error: None,
-        }
     }
 
     /// Removes every file a run writes (for `--force` and for restarting a run that never
@@ -502,7 +504,7 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
     };
     folder.write_json(
         files::PROGRESS,
-        &folder.progress(
+        &Progress::now(
             "running",
             state.ga.generation(),
             cfg,
@@ -514,7 +516,7 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
     if let Err(e) = &result
         && !matches!(e, EvolveError::Interrupted(_))
     {
-        let mut p = folder.progress(
+        let mut p = Progress::now(
             "failed",
             state.ga.generation(),
             cfg,
@@ -618,7 +620,7 @@ fn evolve_loop(
         let done = generation >= generations;
         if signal != 0 && !done {
             let ck = write_checkpoint(cfg, folder, st, hash)?;
-            let mut p = folder.progress("interrupted", generation, cfg, st.stats.evaluations);
+            let mut p = Progress::now("interrupted", generation, cfg, st.stats.evaluations);
             p.error = Some(format!("stopped by {}", signal_name(signal)));
             folder.write_json(files::PROGRESS, &p)?;
             return Err(Interrupted {
@@ -663,7 +665,7 @@ fn write_checkpoint(
     write_atomic(&path, &bytes).map_err(io_err(&path))?;
     folder.write_json(
         files::PROGRESS,
-        &folder.progress("running", st.ga.generation(), cfg, st.stats.evaluations),
+        &Progress::now("running", st.ga.generation(), cfg, st.stats.evaluations),
     )?;
     Ok(path)
 }
@@ -720,7 +722,7 @@ fn finish(
     folder.write_json(files::SUMMARY, &summary)?;
     folder.write_json(
         files::PROGRESS,
-        &folder.progress("finished", st.ga.generation(), cfg, s.evaluations),
+        &Progress::now("finished", st.ga.generation(), cfg, s.evaluations),
     )?;
     let ck = folder.path(files::CHECKPOINT);
     if ck.exists() {
