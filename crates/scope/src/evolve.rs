@@ -130,6 +130,9 @@ struct Checkpoint {
     stats: RunStats,
     ga: SteadyStateGa,
     sim: SimSnapshot,
+    /// The frozen top-K mask of the policy's compressor, once chosen.
+    #[serde(default)]
+    mask: Option<Vec<usize>>,
 }
 
 /// `summary.json` of a finished run. Everything but `timing` is a deterministic function of the
@@ -190,6 +193,9 @@ pub struct BestGenome {
     pub genome: Vec<f64>,
     /// The run's resolved config (policy, compression and simulator settings).
     pub config: Config,
+    /// The frozen top-K mask the run's compressor used (top-K selection only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mask: Option<Vec<usize>>,
 }
 
 impl BestGenome {
@@ -206,6 +212,9 @@ impl BestGenome {
     pub fn policy(&self) -> Result<LinearPolicy, EvolveError> {
         let mut p = LinearPolicy::new(&self.config)?;
         p.set_genome(&self.genome)?;
+        if let Some(m) = &self.mask {
+            p.set_mask(m)?;
+        }
         Ok(p)
     }
 }
@@ -386,6 +395,8 @@ struct Loop {
     sim: Simulator,
     stats: RunStats,
     csv: csv::Writer<BufWriter<File>>,
+    /// The policy's frozen top-K mask, once chosen (kept for checkpoints and best.json).
+    mask: Option<Vec<usize>>,
 }
 
 /// Runs (or resumes) one evolutionary run of `cfg` in the folder `dir`.
@@ -441,6 +452,12 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
     let csv_path = folder.path(files::EVALUATIONS);
     let mut state = if resuming {
         let ck = read_checkpoint(&ckpt_path, &hash)?;
+        if let Some(mask) = &ck.mask {
+            policy.set_mask(mask).map_err(|e| EvolveError::Checkpoint {
+                path: ckpt_path.display().to_string(),
+                why: e.to_string(),
+            })?;
+        }
         let mut sim = Simulator::new(&cfg.sim).map_err(|e| EvolveError::Sim(e.to_string()))?;
         sim.restore(&ck.sim).map_err(|e| EvolveError::Checkpoint {
             path: ckpt_path.display().to_string(),
@@ -476,6 +493,7 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
             sim,
             stats: ck.stats,
             csv,
+            mask: ck.mask,
         }
     } else {
         write_atomic(&folder.path(files::CONFIG), cfg.to_toml().as_bytes())
@@ -500,6 +518,7 @@ pub fn run(cfg: &Config, dir: &Path, mut opts: RunOptions<'_>) -> Result<Outcome
                 wall_s: 0.0,
             },
             csv,
+            mask: None,
         }
     };
     folder.write_json(
@@ -603,6 +622,9 @@ fn evolve_loop(
             fit.push(f);
         }
         st.ga.tell(&fit).map_err(ga_err)?;
+        if st.mask.is_none() {
+            st.mask = policy.mask();
+        }
         st.stats.last_mean = fit.iter().sum::<f64>() / fit.len().max(1) as f64;
         st.stats.wall_s += t0.elapsed().as_secs_f64();
         let generation = st.ga.generation();
@@ -656,6 +678,7 @@ fn write_checkpoint(
         stats: st.stats.clone(),
         ga: st.ga.clone(),
         sim: st.sim.snapshot(),
+        mask: st.mask.clone(),
     };
     let path = folder.path(files::CHECKPOINT);
     let bytes = serde_json::to_vec(&ck).map_err(|e| EvolveError::Checkpoint {
@@ -716,6 +739,7 @@ fn finish(
             generation: s.best_generation,
             genome: s.best_genome.clone(),
             config: cfg.clone(),
+            mask: st.mask.clone(),
         },
     )?;
     // The summary marks the run finished, so it is written after everything it vouches for.

@@ -105,6 +105,30 @@ impl LinearPolicy {
     }
 }
 
+impl LinearPolicy {
+    /// The frozen top-K mask of a `topk` compression, once chosen (by the first control cycle
+    /// of the run); `None` for every other input. Checkpoints and `best.json` carry it, so a
+    /// resumed run and a replay see the same inputs as the run did.
+    pub fn mask(&self) -> Option<Vec<usize>> {
+        match &self.input {
+            Input::Compressed(c) => c.mask().map(<[usize]>::to_vec),
+            Input::Raw { .. } => None,
+        }
+    }
+
+    /// Restores a top-K mask recorded by [`LinearPolicy::mask`].
+    pub fn set_mask(&mut self, mask: &[usize]) -> Result<(), ConfigError> {
+        match &mut self.input {
+            Input::Compressed(c) => c
+                .set_mask(mask)
+                .map_err(|e| ConfigError::Section(format!("top-K mask: {e}"))),
+            Input::Raw { .. } => Err(ConfigError::Section(
+                "top-K mask given for the raw method, which has none".into(),
+            )),
+        }
+    }
+}
+
 impl Controller for LinearPolicy {
     fn gait_params(&mut self, history: &PoseHistory, out: &mut [f64; GAIT_PARAMS]) {
         let x = history.as_slice();

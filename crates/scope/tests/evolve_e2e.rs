@@ -267,3 +267,26 @@ fn a_crash_after_a_checkpoint_drops_the_later_rows_and_regenerates_them() {
     assert!(matches!(resumed, Outcome::Finished(_)));
     assert_same_files(&a, &b);
 }
+
+#[test]
+fn a_frozen_top_k_mask_survives_resume_and_reaches_best_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = tiny(TrialMode::Continuous, Method::Scope);
+    cfg.compression.selection = scope::config::Selection::TopK {
+        k: 10,
+        freeze: true,
+    };
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    let sa = run_plain(&cfg, &a);
+    assert_eq!(sa.genome_len, 10 + 54);
+    // Interrupted after generation 3: the resumed run must use the mask chosen at the start of
+    // the run, not one chosen from the history at the time of the resume.
+    run_interrupted(&cfg, &b, 3);
+    assert_same_files(&a, &b);
+    let best = scope::evolve::BestGenome::read(&a.join("best.json")).unwrap();
+    let mask = best.mask.clone().expect("top-K run records its mask");
+    assert_eq!(mask.len(), 10);
+    let policy = best.policy().unwrap();
+    assert_eq!(policy.mask(), Some(mask));
+}
