@@ -108,6 +108,49 @@ fn kernels_for(path: Path, len: usize, k: usize) -> Kernel {
     }
 }
 
+/// The two planned axes of an `N × M ↔ k1 × k2` transform and its work buffers, shared by the
+/// forward and the inverse plan.
+#[derive(Debug, Clone)]
+struct Axes {
+    rows: Axis,
+    cols: Axis,
+    /// The intermediate is `N × k2`: the forward transform contracts M first, the inverse
+    /// expands N first. Otherwise it is `k1 × M`. The cost model picks the cheaper; both
+    /// directions make the same choice, as their costs are the same sums.
+    via_n_k2: bool,
+    tmp: Vec<f64>,
+    buf: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl Axes {
+    fn plan(
+        n: usize,
+        m: usize,
+        k1: usize,
+        k2: usize,
+        path: Path,
+        planner: &mut DctPlanner<f64>,
+    ) -> Axes {
+        let rows = Axis::new(n, k1, kernels_for(path, n, k1), planner);
+        let cols = Axis::new(m, k2, kernels_for(path, m, k2), planner);
+        // Do the pass that shrinks (or, inverse, keeps small) the data most on the small side.
+        let cost_via_n_k2 = cols.cost(n) + rows.cost(k2);
+        let cost_via_k1_m = rows.cost(m) + cols.cost(k1);
+        let via_n_k2 = cost_via_n_k2 <= cost_via_k1_m;
+        let tmp_len = if via_n_k2 { n * k2 } else { k1 * m };
+        let scratch_len = rows.scratch_len().max(cols.scratch_len());
+        Axes {
+            rows,
+            cols,
+            via_n_k2,
+            tmp: vec![0.0; tmp_len],
+            buf: vec![0.0; n.max(m)],
+            scratch: vec![0.0; scratch_len],
+        }
+    }
+}
+
 /// Planned orthonormal 2D DCT-II of an `N × M` row-major matrix, keeping the top-left
 /// `k1 × k2` block:
 ///
@@ -142,13 +185,7 @@ pub struct Dct2Plan {
     m: usize,
     k1: usize,
     k2: usize,
-    rows: Axis,
-    cols: Axis,
-    /// Transform along M (within each row) first, then along N.
-    cols_first: bool,
-    tmp: Vec<f64>,
-    buf: Vec<f64>,
-    scratch: Vec<f64>,
+    axes: Axes,
 }
 
 impl Dct2Plan {
@@ -183,26 +220,8 @@ impl Dct2Plan {
         check_shape(&[n, m])?;
         check_block("k1", k1, n, "N (rows)")?;
         check_block("k2", k2, m, "M (columns)")?;
-        let rows = Axis::new(n, k1, kernels_for(path, n, k1), planner);
-        let cols = Axis::new(m, k2, kernels_for(path, m, k2), planner);
-        // Contract the axis that shrinks the data most first: fewer fibers for the second pass.
-        let cost_cols_first = cols.cost(n) + rows.cost(k2);
-        let cost_rows_first = rows.cost(m) + cols.cost(k1);
-        let cols_first = cost_cols_first <= cost_rows_first;
-        let tmp_len = if cols_first { n * k2 } else { k1 * m };
-        let scratch_len = rows.scratch_len().max(cols.scratch_len());
-        Ok(Dct2Plan {
-            n,
-            m,
-            k1,
-            k2,
-            rows,
-            cols,
-            cols_first,
-            tmp: vec![0.0; tmp_len],
-            buf: vec![0.0; n.max(m)],
-            scratch: vec![0.0; scratch_len],
-        })
+        let axes = Axes::plan(n, m, k1, k2, path, planner);
+        Ok(Dct2Plan { n, m, k1, k2, axes })
     }
 
     /// Input shape `(N, M)`.
@@ -227,7 +246,7 @@ impl Dct2Plan {
 
     /// The kernels chosen for the row axis (length N) and the column axis (length M).
     pub fn kernels(&self) -> (Kernel, Kernel) {
-        (self.rows.kernel, self.cols.kernel)
+        (self.axes.rows.kernel, self.axes.cols.kernel)
     }
 
     /// Computes the kept block: `x` is the row-major `N × M` input, `out` receives the row-major
@@ -245,13 +264,20 @@ impl Dct2Plan {
 
     /// [`Dct2Plan::process`] without the checks (lengths and finiteness already verified).
     pub(crate) fn process_finite(&mut self, x: &[f64], out: &mut [f64]) {
-        let (buf, scratch) = (&mut self.buf[..], &mut self.scratch[..]);
-        if self.cols_first {
-            self.cols.forward(x, self.n, 1, &mut self.tmp, buf, scratch);
-            self.rows.forward(&self.tmp, 1, self.k2, out, buf, scratch);
+        let Axes {
+            rows,
+            cols,
+            via_n_k2,
+            tmp,
+            buf,
+            scratch,
+        } = &mut self.axes;
+        if *via_n_k2 {
+            cols.forward(x, self.n, 1, tmp, buf, scratch);
+            rows.forward(tmp, 1, self.k2, out, buf, scratch);
         } else {
-            self.rows.forward(x, 1, self.m, &mut self.tmp, buf, scratch);
-            self.cols.forward(&self.tmp, self.k1, 1, out, buf, scratch);
+            rows.forward(x, 1, self.m, tmp, buf, scratch);
+            cols.forward(tmp, self.k1, 1, out, buf, scratch);
         }
     }
 }
@@ -273,13 +299,7 @@ pub struct Idct2Plan {
     m: usize,
     k1: usize,
     k2: usize,
-    rows: Axis,
-    cols: Axis,
-    /// Expand along N first (block → N × k2), then along M.
-    rows_first: bool,
-    tmp: Vec<f64>,
-    buf: Vec<f64>,
-    scratch: Vec<f64>,
+    axes: Axes,
 }
 
 impl Idct2Plan {
@@ -300,26 +320,8 @@ impl Idct2Plan {
         check_shape(&[n, m])?;
         check_block("k1", k1, n, "N (rows)")?;
         check_block("k2", k2, m, "M (columns)")?;
-        let mut planner = DctPlanner::new();
-        let rows = Axis::new(n, k1, kernels_for(path, n, k1), &mut planner);
-        let cols = Axis::new(m, k2, kernels_for(path, m, k2), &mut planner);
-        let cost_rows_first = rows.cost(k2) + cols.cost(n);
-        let cost_cols_first = cols.cost(k1) + rows.cost(m);
-        let rows_first = cost_rows_first <= cost_cols_first;
-        let tmp_len = if rows_first { n * k2 } else { k1 * m };
-        let scratch_len = rows.scratch_len().max(cols.scratch_len());
-        Ok(Idct2Plan {
-            n,
-            m,
-            k1,
-            k2,
-            rows,
-            cols,
-            rows_first,
-            tmp: vec![0.0; tmp_len],
-            buf: vec![0.0; n.max(m)],
-            scratch: vec![0.0; scratch_len],
-        })
+        let axes = Axes::plan(n, m, k1, k2, path, &mut DctPlanner::new());
+        Ok(Idct2Plan { n, m, k1, k2, axes })
     }
 
     /// Output shape `(N, M)`.
@@ -339,15 +341,20 @@ impl Idct2Plan {
         check_len("coefficients", self.k1 * self.k2, block.len())?;
         check_len("output", self.n * self.m, out.len())?;
         check_finite(block, self.k2)?;
-        let (buf, scratch) = (&mut self.buf[..], &mut self.scratch[..]);
-        if self.rows_first {
-            self.rows
-                .inverse(block, 1, self.k2, &mut self.tmp, buf, scratch);
-            self.cols.inverse(&self.tmp, self.n, 1, out, buf, scratch);
+        let Axes {
+            rows,
+            cols,
+            via_n_k2,
+            tmp,
+            buf,
+            scratch,
+        } = &mut self.axes;
+        if *via_n_k2 {
+            rows.inverse(block, 1, self.k2, tmp, buf, scratch);
+            cols.inverse(tmp, self.n, 1, out, buf, scratch);
         } else {
-            self.cols
-                .inverse(block, self.k1, 1, &mut self.tmp, buf, scratch);
-            self.rows.inverse(&self.tmp, 1, self.m, out, buf, scratch);
+            cols.inverse(block, self.k1, 1, tmp, buf, scratch);
+            rows.inverse(tmp, 1, self.m, out, buf, scratch);
         }
         Ok(())
     }
