@@ -240,6 +240,7 @@ fn cli_writes_pages_from_a_gait_a_trace_and_a_genome() {
         generation: 7,
         genome: vec![0.0; cfg.genome_len().unwrap()],
         config: cfg,
+        mask: None,
     };
     std::fs::write(p("best.json"), serde_json::to_string(&best).unwrap()).unwrap();
     let (ok, _, err) = run(&["replay", "--genome", &p("best.json"), "--out", &p("c.html")]);
