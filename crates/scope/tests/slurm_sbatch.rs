@@ -643,3 +643,69 @@ fn cli_bad_input_is_one_line_and_non_zero() {
     }
     assert!(!out.join("scope.sbatch").exists());
 }
+
+#[test]
+fn cli_experiment_slurm_runs_each_arm_with_its_own_resolved_config() {
+    // `scope experiment slurm`: one task per (arm, run); each task runs `scope evolve` on its
+    // arm's resolved config (DIR/<arm>/arm.toml, the arm's overlay on the base) with its seed.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("exp.toml");
+    fs::write(
+        &file,
+        "[experiment]\npreset = \"quick\"\nruns = 2\nseed_base = 30\ngenerations = 5\ncontrol = \"scope\"\n\
+         [[arm]]\nname = \"scope\"\n\
+         [[arm]]\nname = \"block-3x9\"\nconfig = { compression = { k1 = 3 } }\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("cluster");
+    let bin = fake_bin(tmp.path(), "exit:0");
+    let o = scope()
+        .args(["experiment", "slurm"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .arg("--scope-bin")
+        .arg(&bin)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = out.join("scope.sbatch");
+    assert_eq!(directives(&read(&script))["--array"], "0-3");
+    let arm_cfg = Config::from_file(&out.join("block-3x9").join("arm.toml")).unwrap();
+    assert_eq!((arm_cfg.compression.k1, arm_cfg.run.generations), (3, 5));
+    let base_cfg = Config::from_file(&out.join("scope").join("arm.toml")).unwrap();
+    assert_eq!(base_cfg.compression.k1, 6);
+    for t in 0..4 {
+        let st = Command::new("bash")
+            .arg(&script)
+            .env("PATH", fake_path(tmp.path()))
+            .env("SLURM_ARRAY_TASK_ID", t.to_string())
+            .env("SLURM_ARRAY_JOB_ID", "5")
+            .env("SLURM_JOB_ID", "1")
+            .env_remove("SLURM_RESTART_COUNT")
+            .stdin(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(st.success(), "task {t}: {st}");
+    }
+    let calls = read(&tmp.path().join("calls.log"));
+    let calls: Vec<&str> = calls.lines().collect();
+    let abs = std::path::absolute(&out).unwrap();
+    let want = |arm: &str, i: usize| {
+        format!(
+            "evolve --config {} --seed {} --out {} --resume",
+            abs.join(arm).join("arm.toml").display(),
+            30 + i,
+            abs.join(arm).join(format!("run-{i}")).display()
+        )
+    };
+    assert_eq!(
+        calls,
+        vec![
+            want("scope", 0),
+            want("scope", 1),
+            want("block-3x9", 0),
+            want("block-3x9", 1)
+        ]
+    );
+}
