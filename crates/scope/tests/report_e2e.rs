@@ -328,6 +328,45 @@ fn report_numbers_match_the_run_files() {
 }
 
 #[test]
+fn the_papers_table_appears_only_beside_the_papers_arms() {
+    let tmp = tempfile::tempdir().unwrap();
+    for r in 0..3 {
+        write_run(tmp.path(), "quad-scope", r, true, None);
+        write_run(tmp.path(), "quad-raw", r, true, None);
+        for arm in ["quad-scope", "quad-raw"] {
+            let run = tmp.path().join(arm).join(format!("run-{r}"));
+            fs::write(run.join("best.json"), "{}").unwrap();
+        }
+    }
+    let opts = scope::report::ReportOptions {
+        control: Some("quad-raw".into()),
+        ..Default::default()
+    };
+    scope::report::write_report(tmp.path(), &opts).unwrap();
+    let md = fs::read_to_string(tmp.path().join("report.md")).unwrap();
+    assert!(md.contains("quad-scope vs quad-raw"), "{md}");
+    assert!(!md.contains("The paper's numbers"), "{md}");
+    // Written elsewhere, the report's links still reach the genomes.
+    let elsewhere = tmp.path().join("docs").join("q");
+    let (report, _) = scope::report::write_report(
+        tmp.path(),
+        &scope::report::ReportOptions {
+            out: Some(elsewhere.clone()),
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    for m in &report.methods {
+        let b = m.best_run.as_ref().unwrap();
+        assert!(elsewhere.join(&b.genome).is_file(), "{}", b.genome);
+    }
+    write_run(tmp.path(), "scope", 0, true, None);
+    scope::report::write_report(tmp.path(), &opts).unwrap();
+    let md = fs::read_to_string(tmp.path().join("report.md")).unwrap();
+    assert!(md.contains("The paper's numbers beside ours"), "{md}");
+}
+
+#[test]
 fn empty_or_missing_tree_is_a_one_line_error() {
     let tmp = tempfile::tempdir().unwrap();
     let err = scope::report::write_report(tmp.path(), &Default::default()).unwrap_err();

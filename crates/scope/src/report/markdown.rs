@@ -404,7 +404,15 @@ pub fn render_markdown(report: &Report, image: Option<&str>) -> String {
     }
     out.push('\n');
 
-    paper_section(&mut out, report);
+    // The paper's table compares its two arms; beside arms of another study (another robot,
+    // another ground) it would invite a comparison that does not exist.
+    if report
+        .methods
+        .iter()
+        .any(|x| x.name == "scope" || x.name == "raw")
+    {
+        paper_section(&mut out, report);
+    }
 
     let _ = writeln!(out, "## Best genomes\n");
     let _ = writeln!(
@@ -416,10 +424,7 @@ pub fn render_markdown(report: &Report, image: Option<&str>) -> String {
         if let Some(b) = &x.best_run {
             let replay = match &b.replay {
                 Some(link) => format!("[{REPLAY_FILE}]({link})"),
-                None => format!(
-                    "not rendered: `scope replay --genome {}/{} --out {}/{}/{REPLAY_FILE}`",
-                    report.dir, b.genome, report.dir, x.name
-                ),
+                None => format!("not rendered: `{}`", b.replay_command),
             };
             let _ = writeln!(
                 out,

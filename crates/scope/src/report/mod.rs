@@ -130,10 +130,13 @@ pub struct BestRun {
     pub index: u64,
     /// Its best fitness (m).
     pub best_so_far: f64,
-    /// Path of its `best.json`, relative to DIR.
+    /// Path of its `best.json`, relative to the report's folder when inside it.
     pub genome: String,
-    /// Path of the method's replay page relative to DIR, if it exists.
+    /// Path of the method's replay page (beside its runs), relative to the report's folder
+    /// when inside it, if the page exists.
     pub replay: Option<String>,
+    /// The command that renders the replay page when it does not exist.
+    pub replay_command: String,
 }
 
 /// Everything reported about one method.
@@ -386,8 +389,9 @@ fn write_best_replays(tree: &RunTree) -> Vec<String> {
             continue;
         };
         let genome = best.path.join(crate::evolve::files::BEST);
-        let _ = std::fs::create_dir_all(tree.dir.join(&m.name));
-        let page = tree.dir.join(&m.name).join(REPLAY_FILE);
+        // Beside the arm's own runs: an arm added from another tree keeps its page there, and
+        // this tree gains no folder that is not an arm.
+        let page = arm_folder(best).join(REPLAY_FILE);
         let result = crate::evolve::BestGenome::read(&genome)
             .map_err(|e| e.to_string())
             .and_then(|g| crate::replay::render_best(&g, REPLAY_TRIALS).map_err(|e| e.to_string()))
@@ -402,7 +406,22 @@ fn write_best_replays(tree: &RunTree) -> Vec<String> {
 }
 
 /// Computes the whole report from a loaded tree.
+/// The folder of a run's arm (`DIR/<arm>` for `DIR/<arm>/run-<i>`).
+fn arm_folder(run: &RunData) -> &Path {
+    run.path.parent().unwrap_or(Path::new("."))
+}
+
+/// A link from the report's folder to `path`: relative when `path` is inside it (a report in
+/// its own tree), else the path as given (a report written elsewhere with `--out`).
+fn link(path: &Path, out_dir: &Path) -> String {
+    path.strip_prefix(out_dir)
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
 pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportError> {
+    let out_dir = opts.out.as_deref().unwrap_or(&tree.dir);
     if opts.bootstrap == 0 {
         return Err(StatsError::OutOfRange {
             what: "--bootstrap",
@@ -429,16 +448,17 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
             .iter()
             .max_by(|a, b| a.best_so_far.total_cmp(&b.best_so_far))
             .map(|r| {
-                let replay = Path::new(&m.name).join(REPLAY_FILE);
+                let replay = arm_folder(r).join(REPLAY_FILE);
                 BestRun {
                     index: r.index,
                     best_so_far: r.best_so_far,
-                    genome: format!("{}/run-{}/best.json", m.name, r.index),
-                    replay: tree
-                        .dir
-                        .join(&replay)
-                        .is_file()
-                        .then(|| replay.display().to_string()),
+                    genome: link(&r.path.join(crate::evolve::files::BEST), out_dir),
+                    replay: replay.is_file().then(|| link(&replay, out_dir)),
+                    replay_command: format!(
+                        "scope replay --genome {} --out {}",
+                        r.path.join(crate::evolve::files::BEST).display(),
+                        replay.display()
+                    ),
                 }
             });
         let walls: Vec<f64> = m.runs.iter().filter_map(|r| r.wall_s).collect();
