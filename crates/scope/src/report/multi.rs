@@ -542,11 +542,14 @@ pub fn render_markdown(report: &Report, forest: Option<&str>, evals: Option<&str
          control, in the direction the experiment states for the arm, or, where it states none, \
          in the direction the data shows (the sign of the difference in medians; a direction \
          chosen after seeing the data makes that test exploratory). p-values Holm–Bonferroni-\
-         adjusted across the {} arms; * = adjusted p < {}. Both one-sided p-values of every \
+         adjusted across the {}; * = adjusted p < {}. Both one-sided p-values of every \
          arm are in stats.json (`vs_control`). A12 = P(arm run > control run) + ½P(tie); \
          median-difference CIs: percentile bootstrap, {} resamples. AUC over the evaluations \
          both arms reach.\n",
-        report.vs_control.len(),
+        match report.vs_control.len() {
+            1 => "1 arm (no adjustment)".to_string(),
+            n => format!("{n} arms"),
+        },
         report.options.alpha,
         report.options.bootstrap
     );
