@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Pre-registered pairwise contrasts between arms of a `scope report`, Holm across them.
+
+The multi-arm report tests every arm against one control; some plans (docs/ablations.md Q5(b),
+Q6) name contrasts between other pairs. This reads the per-run final-generation values from a
+report's stats.json, runs `scope stats mann-whitney A B --alternative ALT` for each contrast and
+`scope stats holm` across them, and prints one JSON object (and a markdown table with --md).
+
+    scripts/contrasts.py docs/ablations/q6/stats.json \\
+        sensor-noise:less:scope sensor-noise-sparse:greater:sensor-noise ...
+
+Each contrast is A:ALT:B, "A is ALT than B" (less, greater or two-sided). Numbers come from
+scope itself (its tests compare them with scipy and statsmodels); this script only routes them.
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+SCOPE = os.environ.get("SCOPE_BIN", "target/release/scope")
+
+
+def main(argv):
+    md = "--md" in argv
+    argv = [a for a in argv if a != "--md"]
+    if len(argv) < 2:
+        sys.exit("usage: contrasts.py STATS.json A:ALT:B [A:ALT:B ...] [--md]")
+    stats = json.load(open(argv[0]))
+    values = {m["name"]: m["final_values"] for m in stats["methods"]}
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for spec in argv[1:]:
+            try:
+                a, alt, b = spec.split(":")
+            except ValueError:
+                sys.exit(f"contrast {spec!r}: expected A:ALT:B")
+            for arm in (a, b):
+                if arm not in values:
+                    sys.exit(f"contrast {spec!r}: arm {arm!r} not in {argv[0]} (arms: {', '.join(values)})")
+            files = []
+            for arm in (a, b):
+                path = os.path.join(tmp, arm + ".txt")
+                with open(path, "w") as f:
+                    f.write("\n".join(repr(v) for v in values[arm]) + "\n")
+                files.append(path)
+            out = subprocess.run(
+                [SCOPE, "stats", "mann-whitney", *files, "--alternative", alt],
+                check=True, capture_output=True, text=True,
+            ).stdout
+            r = json.loads(out)
+            rows.append({"a": a, "alternative": alt, "b": b, **r})
+    ps = [str(r["p"]) for r in rows]
+    holm = json.loads(
+        subprocess.run([SCOPE, "stats", "holm", *ps], check=True, capture_output=True, text=True).stdout
+    )
+    for r, ph, rej in zip(rows, holm["p_holm"], holm["reject"]):
+        r["p_holm"], r["reject"] = ph, rej
+    if md:
+        print("| contrast | n | medians (m) | U | p | Holm p | Cliff's δ | A12 |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            print(
+                f"| {r['a']} {r['alternative']} than {r['b']} | {r['n1']}, {r['n2']} "
+                f"| {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {r['p']:.4f} "
+                f"| {r['p_holm']:.4f}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} |"
+            )
+    else:
+        print(json.dumps({"contrasts": rows, "alpha": holm["alpha"]}, indent=1))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
