@@ -367,6 +367,29 @@ fn the_papers_table_appears_only_beside_the_papers_arms() {
 }
 
 #[test]
+fn an_added_arm_stays_beside_the_selected_arms() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (here, there) = (tmp.path().join("here"), tmp.path().join("there"));
+    for r in 0..3 {
+        for arm in ["scope", "raw", "extra"] {
+            write_run(&here, arm, r, true, None);
+        }
+        write_run(&there, "scope", r, true, None);
+    }
+    let opts = scope::report::ReportOptions {
+        arms: Some(vec!["raw".into()]),
+        control: Some("scope".into()),
+        add: vec![("flat".into(), there.join("scope"))],
+        ..Default::default()
+    };
+    let (report, _) = scope::report::write_report(&here, &opts).unwrap();
+    let names: Vec<&str> = report.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["raw", "scope", "flat"]);
+    // The added arm's replay page goes beside its own runs, not into this tree.
+    assert!(!here.join("flat").exists());
+}
+
+#[test]
 fn empty_or_missing_tree_is_a_one_line_error() {
     let tmp = tempfile::tempdir().unwrap();
     let err = scope::report::write_report(tmp.path(), &Default::default()).unwrap_err();

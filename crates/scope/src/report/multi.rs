@@ -138,6 +138,13 @@ pub fn add_and_select(tree: &mut RunTree, opts: &ReportOptions) -> Result<(), Re
         {
             order.push(c.clone());
         }
+        // An arm named with --add is asked for by name: --arms selects among this tree's arms
+        // and does not drop it.
+        for (name, _) in &opts.add {
+            if !order.contains(name) {
+                order.push(name.clone());
+            }
+        }
         for k in &order {
             if !tree.methods.iter().any(|m| &m.name == k) {
                 return Err(ReportError::Io {
