@@ -390,6 +390,57 @@ fn an_added_arm_stays_beside_the_selected_arms() {
 }
 
 #[test]
+fn pairwise_comparisons_follow_the_stated_direction() {
+    let tmp = tempfile::tempdir().unwrap();
+    for r in 0..3 {
+        for arm in ["scope", "raw", "extra"] {
+            write_run(tmp.path(), arm, r, true, None);
+        }
+    }
+    // As `scope experiment run` records it: raw is predicted below the control, extra above.
+    fs::write(
+        tmp.path().join("experiment.toml"),
+        "arms = [\"scope\", \"raw\", \"extra\"]\nhashes = [\"a\", \"b\", \"c\"]\nruns = 3\n\
+         seed_base = 100\ncontrol = \"scope\"\nalternatives = [\"\", \"less\", \"greater\"]\n",
+    )
+    .unwrap();
+    let (report, _) = scope::report::write_report(tmp.path(), &Default::default()).unwrap();
+    let mut pairs: Vec<(&str, &str)> = report
+        .comparisons
+        .iter()
+        .map(|c| (c.a.as_str(), c.b.as_str()))
+        .collect();
+    pairs.sort();
+    assert_eq!(pairs, [("extra", "scope"), ("scope", "raw")]);
+    // Both tables then test the same hypothesis: p(scope > raw) = p(raw < scope).
+    let raw = report.vs_control.iter().find(|r| r.arm == "raw").unwrap();
+    assert_eq!(raw.tested, scope::stats::Alternative::Less);
+    let pair = &report
+        .comparisons
+        .iter()
+        .find(|c| c.b == "raw")
+        .unwrap()
+        .final_generation
+        .mann_whitney;
+    assert!(close(pair.p, raw.p_less), "{} vs {}", pair.p, raw.p_less);
+    let finals = |name: &str| -> Vec<f64> {
+        (0..3)
+            .map(|r| (fitness(name, r, GENS, 0) + fitness(name, r, GENS, 1)) / 2.0)
+            .collect()
+    };
+    let (u, p) = u_and_exact_p(&finals("scope"), &finals("raw"));
+    assert!(
+        close(pair.u, u) && close(pair.p, p),
+        "{pair:?} vs U = {u}, p = {p}"
+    );
+    let md = fs::read_to_string(tmp.path().join("report.md")).unwrap();
+    assert!(
+        md.contains("Mann–Whitney U (scope > raw, one-sided)"),
+        "{md}"
+    );
+}
+
+#[test]
 fn empty_or_missing_tree_is_a_one_line_error() {
     let tmp = tempfile::tempdir().unwrap();
     let err = scope::report::write_report(tmp.path(), &Default::default()).unwrap_err();

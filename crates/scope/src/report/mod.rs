@@ -13,8 +13,10 @@
 //!   evaluation;
 //! - a method's mean curve = the mean over its runs at each generation (over the generations
 //!   every run has), with the 95% Student-t CI of that mean as the band;
-//! - comparisons: every method against `raw` if there is a `raw` folder, else the first two
-//!   methods in report order; one-sided, H₁: the first method is better.
+//! - comparisons: every method against the control (`--control`, the experiment's, else `raw`
+//!   if there is a `raw` folder), else the first two methods in report order; one-sided, H₁:
+//!   the first method is better. A pair is written (control, arm) when the experiment states
+//!   that the arm is `less` than the control, so H₁ is the stated direction.
 //!
 //! Replay hook: if `DIR/<method>/`[`REPLAY_FILE`] exists (a self-contained page written by
 //! `scope replay` for that method's best genome), the report links it; otherwise it prints the
@@ -492,10 +494,15 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
         .collect();
     let mut comparisons = Vec::new();
     let pairs = match multi::control_of(tree, opts, &methods) {
+        // Each pair is ordered so that its one-sided "first > second" is the experiment's
+        // stated direction: an arm predicted below the control is tested as control > arm.
         Some(c) if with_runs.contains(&c.as_str()) => with_runs
             .iter()
             .filter(|m| **m != c)
-            .map(|m| (m.to_string(), c.clone()))
+            .map(|m| match multi::stated(tree, m) {
+                Some(Alternative::Less) => (c.clone(), m.to_string()),
+                _ => (m.to_string(), c.clone()),
+            })
             .collect(),
         _ => comparison_pairs(&with_runs),
     };

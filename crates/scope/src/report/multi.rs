@@ -172,8 +172,8 @@ pub fn add_and_select(tree: &mut RunTree, opts: &ReportOptions) -> Result<(), Re
     Ok(())
 }
 
-/// The directions stated in the tree's `experiment.toml`, by arm.
-fn stated(tree: &RunTree, arm: &str) -> Option<Alternative> {
+/// The direction stated in the tree's `experiment.toml` for `arm` (against the control).
+pub(super) fn stated(tree: &RunTree, arm: &str) -> Option<Alternative> {
     let r = crate::experiment::read_recorded(&tree.dir).ok().flatten()?;
     let k = r.arms.iter().position(|a| a == arm)?;
     match r.alternatives.get(k).map(String::as_str) {
