@@ -227,6 +227,23 @@ fn this_host() -> Option<String> {
         .map(|s| s.trim().to_string())
 }
 
+/// Marks `st` finished if the folder has no progress file but its `summary.json` says
+/// `finished: true`, taking the counts from the summary.
+fn imported(dir: &Path, st: &mut RunStatus) {
+    let Some(summary) = fs::read(dir.join(crate::evolve::files::SUMMARY))
+        .ok()
+        .and_then(|t| serde_json::from_slice::<Value>(&t).ok())
+    else {
+        return;
+    };
+    if summary.get("finished").and_then(Value::as_bool) == Some(true) {
+        st.state = RunState::Finished;
+        st.generation = summary.get("generations_done").and_then(Value::as_u64);
+        st.generations = summary.get("generations").and_then(Value::as_u64);
+        st.evaluations = summary.get("evaluations").and_then(Value::as_u64);
+    }
+}
+
 /// Reads one run folder. Never fails: whatever is wrong becomes [`RunState::Unreadable`] with
 /// the reason in `detail`.
 pub fn read_run(dir: &Path, index: usize) -> RunStatus {
@@ -245,7 +262,12 @@ pub fn read_run(dir: &Path, index: usize) -> RunStatus {
     let path = dir.join(crate::evolve::files::PROGRESS);
     let text = match fs::read(&path) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return st,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            // A run written whole, not evolved here (`scope import authors`): no progress file,
+            // but a summary that says it is finished.
+            imported(dir, &mut st);
+            return st;
+        }
         Err(e) => {
             st.state = RunState::Unreadable;
             st.detail = Some(format!("progress.json: {e}"));

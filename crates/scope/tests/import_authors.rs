@@ -143,6 +143,13 @@ fn real_logs_import_and_report_their_final_mean_and_best() {
     assert_eq!(files[1]["file"], DCT);
     assert_eq!(files[1]["run"], 1);
 
+    // `scope status` counts the imported runs as finished (they have no progress.json).
+    let out = scope(&["status", "--json", s(&tree)]);
+    assert!(out.status.success());
+    let st: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(st["methods"][0]["counts"]["finished"], 2, "{st}");
+    assert_eq!(st["methods"][0]["runs"][1]["generation"], 5000, "{st}");
+
     // The report reads the imported tree (no genome_len, no seed) and gives the naive numbers.
     let out = scope(&["report", s(&tree), "--bootstrap", "100"]);
     assert!(
