@@ -135,10 +135,10 @@ fn run_local(a: RunArgs) -> anyhow::Result<()> {
     let runs = plan.arms.len() * plan.runs;
     let bars = Bars::new(plan.evaluations_total(), runs);
     eprintln!(
-        "experiment: {} x {} runs ({} runs, {} evaluations), {jobs} at a time -> {}",
+        "experiment: {} x {} ({}, {} evaluations), {jobs} at a time -> {}",
         super::count(plan.arms.len(), "arm"),
-        plan.runs,
-        runs,
+        super::count(plan.runs, "run"),
+        super::count(runs, "run"),
         plan.evaluations_total(),
         a.out.display()
     );
