@@ -9,6 +9,9 @@ report's stats.json, runs `scope stats mann-whitney A B --alternative ALT` for e
     scripts/contrasts.py docs/ablations/q6/stats.json \\
         sensor-noise:less:scope sensor-noise-sparse:greater:sensor-noise ...
 
+Several stats.json files may be given (every argument ending in .json); an arm found in more
+than one must have the same per-run values in each.
+
 Each contrast is A:ALT:B, "A is ALT than B" (less, greater or two-sided). Numbers come from
 scope itself (its tests compare them with scipy and statsmodels); this script only routes them.
 """
@@ -24,20 +27,28 @@ SCOPE = os.environ.get("SCOPE_BIN", "target/release/scope")
 def main(argv):
     md = "--md" in argv
     argv = [a for a in argv if a != "--md"]
-    if len(argv) < 2:
-        sys.exit("usage: contrasts.py STATS.json A:ALT:B [A:ALT:B ...] [--md]")
-    stats = json.load(open(argv[0]))
-    values = {m["name"]: m["final_values"] for m in stats["methods"]}
+    files = [a for a in argv if a.endswith(".json")]
+    argv = [a for a in argv if not a.endswith(".json")]
+    if not files or not argv:
+        sys.exit("usage: contrasts.py STATS.json [STATS.json ...] A:ALT:B [A:ALT:B ...] [--md]")
+    # Arms may come from several reports; an arm in two of them must have the same runs.
+    values, source = {}, {}
+    for path in files:
+        for m in json.load(open(path))["methods"]:
+            name, v = m["name"], m["final_values"]
+            if name in values and values[name] != v:
+                sys.exit(f"arm {name!r}: {path} and {source[name]} disagree on its final values")
+            values[name], source[name] = v, path
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for spec in argv[1:]:
+        for spec in argv:
             try:
                 a, alt, b = spec.split(":")
             except ValueError:
                 sys.exit(f"contrast {spec!r}: expected A:ALT:B")
             for arm in (a, b):
                 if arm not in values:
-                    sys.exit(f"contrast {spec!r}: arm {arm!r} not in {argv[0]} (arms: {', '.join(values)})")
+                    sys.exit(f"contrast {spec!r}: arm {arm!r} not in {', '.join(files)} (arms: {', '.join(values)})")
             files = []
             for arm in (a, b):
                 path = os.path.join(tmp, arm + ".txt")
