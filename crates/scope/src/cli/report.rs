@@ -100,7 +100,8 @@ pub fn print_summary(rep: &report::Report) {
                     r.arm,
                     match r.tested {
                         scope::stats::Alternative::Less => "<",
-                        _ => ">",
+                        scope::stats::Alternative::TwoSided => "≠",
+                        scope::stats::Alternative::Greater => ">",
                     },
                     report::fmt_p(r.p_holm),
                     if r.significant { " *" } else { "" }

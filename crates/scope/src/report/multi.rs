@@ -496,7 +496,7 @@ pub fn render_markdown(report: &Report, forest: Option<&str>, evals: Option<&str
     };
     let _ = writeln!(
         out,
-        "| arm | genes | runs | final mean [95% CI] | median diff vs {control} [95% CI] | test | p (one-sided) | Holm p | A12 | Cliff's δ | best so far: Holm p | AUC ratio (evaluations) | stays above from evaluation |"
+        "| arm | genes | runs | final mean [95% CI] | median diff vs {control} [95% CI] | test | p | Holm p | A12 | Cliff's δ | best so far: Holm p | AUC ratio (evaluations) | stays above from evaluation |"
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let _ = writeln!(
@@ -545,10 +545,11 @@ pub fn render_markdown(report: &Report, forest: Option<&str>, evals: Option<&str
     }
     let _ = writeln!(
         out,
-        "\nOne-sided Mann–Whitney U on the final-generation fitness of each arm against the \
-         control, in the direction the experiment states for the arm, or, where it states none, \
-         in the direction the data shows (the sign of the difference in medians; a direction \
-         chosen after seeing the data makes that test exploratory). p-values Holm–Bonferroni-\
+        "\nMann–Whitney U on the final-generation fitness of each arm against the control, \
+         in the direction the experiment states for the arm (one-sided; `≠` = two-sided, twice \
+         the smaller one-sided p), or, where it states none, one-sided in the direction the data \
+         shows (the sign of the difference in medians; a direction chosen after seeing the data \
+         makes that test exploratory). p-values Holm–Bonferroni-\
          adjusted across the {}; * = adjusted p < {}. Both one-sided p-values of every \
          arm are in stats.json (`vs_control`). A12 = P(arm run > control run) + ½P(tie); \
          median-difference CIs: percentile bootstrap, {} resamples. AUC over the evaluations \
