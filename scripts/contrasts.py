@@ -24,6 +24,11 @@ import tempfile
 SCOPE = os.environ.get("SCOPE_BIN", "target/release/scope")
 
 
+def fmt(p):
+    """p to four decimals, or in scientific notation below 1e-3."""
+    return f"{p:.4f}" if p >= 1e-3 else f"{p:.1e}"
+
+
 def main(argv):
     md = "--md" in argv
     argv = [a for a in argv if a != "--md"]
@@ -72,9 +77,9 @@ def main(argv):
         print("|---|---|---|---|---|---|---|---|")
         for r in rows:
             print(
-                f"| {r['a']} {r['alternative']} than {r['b']} | {r['n1']}, {r['n2']} "
-                f"| {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {r['p']:.4f} "
-                f"| {r['p_holm']:.4f}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} |"
+                f"| {r['a']} {'differs from' if r['alternative'] == 'two-sided' else r['alternative'] + ' than'} {r['b']} "
+                f"| {r['n1']}, {r['n2']} | {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {fmt(r['p'])} "
+                f"| {fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} |"
             )
     else:
         print(json.dumps({"contrasts": rows, "alpha": holm["alpha"]}, indent=1))
