@@ -54,14 +54,14 @@ def main(argv):
             for arm in (a, b):
                 if arm not in values:
                     sys.exit(f"contrast {spec!r}: arm {arm!r} not in {', '.join(files)} (arms: {', '.join(values)})")
-            files = []
+            txt = []
             for arm in (a, b):
                 path = os.path.join(tmp, arm + ".txt")
                 with open(path, "w") as f:
                     f.write("\n".join(repr(v) for v in values[arm]) + "\n")
-                files.append(path)
+                txt.append(path)
             out = subprocess.run(
-                [SCOPE, "stats", "mann-whitney", *files, "--alternative", alt],
+                [SCOPE, "stats", "mann-whitney", *txt, "--alternative", alt],
                 check=True, capture_output=True, text=True,
             ).stdout
             r = json.loads(out)
