@@ -17,6 +17,9 @@ pub mod conv;
 pub mod linear;
 pub mod weight_dct;
 
+#[cfg(test)]
+mod tests;
+
 use scope_sim::{Controller, PoseHistory, RobotLayout};
 
 use crate::config::{Config, ConfigError, Layout, Method, RawReduction};
