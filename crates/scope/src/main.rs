@@ -76,8 +76,8 @@ fn main() {
         Command::Optimize(a) => cli::optimize::run(a),
     };
     if let Err(err) = result {
-        // One line: the whole context chain, joined by ": ".
-        eprintln!("error: {err:#}");
+        // One line: the whole context chain, each cause once.
+        eprintln!("error: {}", cli::one_line(&err));
         std::process::exit(cli::exit_code(&err));
     }
 }

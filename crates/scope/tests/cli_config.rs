@@ -157,3 +157,29 @@ fn an_evolved_genome_replays_with_simulate() {
     let (code, _, err) = scope(&["simulate", "--genome", cfg.to_str().unwrap()]);
     assert_one_line_error(code, &err, &["not a best.json genome file"]);
 }
+
+/// `scope experiment show` on an arm with a bad config: one line, the cause said once.
+#[test]
+fn a_bad_arm_config_is_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    for (arm, needle) in [
+        ("run = { methd = \"raw\" }", "unknown field `methd`"),
+        ("ga = { population = 1 }", "ga.population"),
+        (
+            "sim = { model = \"no-such-model.xml\" }",
+            "no-such-model.xml",
+        ),
+    ] {
+        let file = dir.path().join("e.toml");
+        std::fs::write(
+            &file,
+            format!(
+                "[experiment]\npreset = \"quick\"\nruns = 1\n\n[[arm]]\nname = \"a\"\nconfig = {{ {arm} }}\n"
+            ),
+        )
+        .unwrap();
+        let (code, _, err) = scope(&["experiment", "show", file.to_str().unwrap()]);
+        assert_one_line_error(code, &err, &["arm `a`", needle]);
+        assert_eq!(err.matches(needle).count(), 1, "said twice: {err}");
+    }
+}

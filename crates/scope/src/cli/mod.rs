@@ -27,6 +27,46 @@ pub fn exit_code(err: &anyhow::Error) -> i32 {
     }
 }
 
+/// The error and its causes on one line, joined by ": ", each cause said once: a cause whose
+/// text a message before it already holds (a `thiserror` message that prints its own `source`,
+/// which anyhow's chain then prints again) is skipped.
+pub fn one_line(err: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    #[derive(Debug, thiserror::Error)]
+    #[error("arm `a`: {source}")]
+    struct Outer {
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn a_cause_printed_by_its_parent_is_said_once() {
+        let io = std::io::Error::other("unknown field `methd`");
+        let err = anyhow::Error::new(Outer { source: io }).context("plan.toml");
+        assert_eq!(
+            super::one_line(&err),
+            "plan.toml: arm `a`: unknown field `methd`"
+        );
+        // Causes the parent does not print still appear, in order.
+        let err = anyhow::anyhow!("inner").context("middle").context("outer");
+        assert_eq!(super::one_line(&err), "outer: middle: inner");
+    }
+}
+
 use std::path::PathBuf;
 
 use anyhow::Context;
