@@ -438,6 +438,19 @@ fn pairwise_comparisons_follow_the_stated_direction() {
         md.contains("Mann–Whitney U (scope > raw, one-sided)"),
         "{md}"
     );
+    // One quantity, one CI: the pairwise table's median difference is the control table's,
+    // negated where the pair is (control, arm).
+    let pair_ci = |b: &str| {
+        let c = report.comparisons.iter().find(|c| c.b == b || c.a == b);
+        c.unwrap().final_generation.median_diff.clone()
+    };
+    let (p, v) = (pair_ci("raw"), &raw.median_diff);
+    assert_eq!((p.estimate, p.lo, p.hi), (-v.estimate, -v.hi, -v.lo));
+    let extra = report.vs_control.iter().find(|r| r.arm == "extra").unwrap();
+    let p = pair_ci("extra");
+    let v = &extra.median_diff;
+    assert_eq!((p.estimate, p.lo, p.hi), (v.estimate, v.lo, v.hi));
+    assert!(p.lo < p.hi, "a degenerate interval tests nothing: {p:?}");
 }
 
 #[test]

@@ -320,15 +320,6 @@ pub fn comparison_pairs(methods: &[&str]) -> Vec<(String, String)> {
     }
 }
 
-/// A seed for stream `k` of the report, derived from the user's seed by SplitMix64 so that
-/// the bootstrap of each (pair, measure) draws from its own stream.
-fn sub_seed(seed: u64, k: u64) -> u64 {
-    let mut z = seed.wrapping_add(0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(k + 1));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Mean curve and its 95% band over the generations all runs have.
 fn mean_curve(runs: &[RunData]) -> Option<CurveStats> {
     let len = runs.iter().map(|r| r.curve.len()).min()?;
@@ -363,13 +354,51 @@ fn distinct<T: Ord + Copy>(xs: impl Iterator<Item = T>) -> Vec<T> {
     v
 }
 
-fn pair_test(a: &[f64], b: &[f64], bootstrap: usize, seed: u64) -> Result<PairTest, StatsError> {
+fn pair_test(
+    a: (&str, &[f64]),
+    b: (&str, &[f64]),
+    measure: &str,
+    opts: &ReportOptions,
+) -> Result<PairTest, StatsError> {
     Ok(PairTest {
-        mann_whitney: stats::mann_whitney_u(a, b, Alternative::Greater, Method::Auto)?,
-        cliffs_delta: stats::cliffs_delta(a, b)?,
-        a12: stats::vargha_delaney_a12(a, b)?,
-        mean_diff: stats::mean(a)? - stats::mean(b)?,
-        median_diff: stats::bootstrap_median_diff_ci(a, b, bootstrap, 0.95, seed)?,
+        mann_whitney: stats::mann_whitney_u(a.1, b.1, Alternative::Greater, Method::Auto)?,
+        cliffs_delta: stats::cliffs_delta(a.1, b.1)?,
+        a12: stats::vargha_delaney_a12(a.1, b.1)?,
+        mean_diff: stats::mean(a.1)? - stats::mean(b.1)?,
+        median_diff: median_diff_ci(a, b, measure, opts)?,
+    })
+}
+
+/// `median(a) − median(b)` of arms `a` and `b` (name, values) on `measure` with its bootstrap
+/// CI, the same interval wherever the report prints this quantity: the stream is seeded by the
+/// (measure, arm pair) itself, and drawn in the pair's name order, so (b, a) gives the exact
+/// negation of (a, b).
+pub(crate) fn median_diff_ci(
+    a: (&str, &[f64]),
+    b: (&str, &[f64]),
+    measure: &str,
+    opts: &ReportOptions,
+) -> Result<BootstrapCi, StatsError> {
+    use sha2::{Digest, Sha256};
+    let (first, second, flip) = if a.0 <= b.0 {
+        (a, b, false)
+    } else {
+        (b, a, true)
+    };
+    let key = Sha256::digest(format!("{measure}\0{}\0{}", first.0, second.0).as_bytes());
+    // Shifted: `sub_seed` adds 1 to its stream index.
+    let key = u64::from_le_bytes(std::array::from_fn(|i| key[i])) >> 1;
+    let seed = crate::inputs::sub_seed(opts.seed, key);
+    let ci = stats::bootstrap_median_diff_ci(first.1, second.1, opts.bootstrap, 0.95, seed)?;
+    Ok(if flip {
+        BootstrapCi {
+            estimate: -ci.estimate,
+            lo: -ci.hi,
+            hi: -ci.lo,
+            ..ci
+        }
+    } else {
+        ci
     })
 }
 
@@ -506,12 +535,11 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
             .collect(),
         _ => comparison_pairs(&with_runs),
     };
-    for (k, (a, b)) in pairs.into_iter().enumerate() {
+    for (a, b) in pairs {
         let find = |n: &str| methods.iter().find(|m| m.name == n);
         let (Some(ma), Some(mb)) = (find(&a), find(&b)) else {
             continue;
         };
-        let k = k as u64;
         let curves = match (&ma.curve, &mb.curve) {
             (Some(ca), Some(cb)) => {
                 let len = ca.mean.len().min(cb.mean.len());
@@ -535,16 +563,16 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
         };
         comparisons.push(Comparison {
             final_generation: pair_test(
-                &ma.final_values,
-                &mb.final_values,
-                opts.bootstrap,
-                sub_seed(opts.seed, 2 * k),
+                (&ma.name, &ma.final_values),
+                (&mb.name, &mb.final_values),
+                "final",
+                opts,
             )?,
             best_so_far: pair_test(
-                &ma.best_values,
-                &mb.best_values,
-                opts.bootstrap,
-                sub_seed(opts.seed, 2 * k + 1),
+                (&ma.name, &ma.best_values),
+                (&mb.name, &mb.best_values),
+                "best",
+                opts,
             )?,
             curves,
             a,

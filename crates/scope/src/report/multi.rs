@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::{MethodReport, Report, ReportError, ReportOptions, RunTree, load_run, sub_seed};
+use super::{MethodReport, Report, ReportError, ReportOptions, RunTree, load_run};
 use crate::plots::{self, CurveSeries, ForestRow};
 use crate::stats::{self, Alternative, BootstrapCi, Method};
 
@@ -242,21 +242,11 @@ pub fn against_control(
     };
     let mut rows = Vec::new();
     let mut best_ps = Vec::new();
-    for (k, a) in methods
-        .iter()
-        .filter(|m| m.name != control && m.runs > 0)
-        .enumerate()
-    {
+    for a in methods.iter().filter(|m| m.name != control && m.runs > 0) {
         let (fa, fc) = (&a.final_values, &c.final_values);
         let mw = |alt| stats::mann_whitney_u(fa, fc, alt, Method::Auto);
         let (pg, pl) = (mw(Alternative::Greater)?.p, mw(Alternative::Less)?.p);
-        let median_diff = stats::bootstrap_median_diff_ci(
-            fa,
-            fc,
-            opts.bootstrap,
-            0.95,
-            sub_seed(opts.seed, 1000 + k as u64),
-        )?;
+        let median_diff = super::median_diff_ci((&a.name, fa), (&c.name, fc), "final", opts)?;
         let observed = if median_diff.estimate > 0.0 {
             Alternative::Greater
         } else if median_diff.estimate < 0.0 {
