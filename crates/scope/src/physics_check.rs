@@ -23,10 +23,17 @@
 //! `(setting − reference) / reference`.
 //!
 //! With [`CheckOptions::calibration`] the setting's initial-population quantiles (q10, q25,
-//! median, q75, q90 over the GA's generation 0 of seeds `seed + 1 ..= seed +
-//! calibration_seeds`, 100 genomes each, for scope and raw: 800 evaluations by default, as
-//! `scope evolve` runs them) are also compared with the authors' released initial populations
-//! ([`AUTHORS_GEN0`], SCOPE-reference.md §9), within ±15%.
+//! median, q75, q90 and the mean over the GA's generation 0, 100 genomes per seed, for scope and
+//! raw, as `scope evolve` runs them) are compared with the authors' released initial populations
+//! ([`AUTHORS_GEN0`], SCOPE-reference.md §9), within ±15%, on two samples:
+//! - the **selection sample**, seeds `seed + 1 ..= seed + calibration_seeds` (800 evaluations by
+//!   default): the seeds on which the default physics (kv) was chosen, so optimistic for it, shown
+//!   for the record;
+//! - the **held-out sample**, seeds [`CheckOptions::held_out_seeds`] (201–215 by default: 3000
+//!   evaluations), never used to choose anything: the one the pass/fail is on.
+//!
+//! Each quantile carries a 95% percentile-bootstrap interval (2000 resamples of the trials,
+//! a fixed seed), so the sampling error of a calibration is stated with it.
 //!
 //! Every part runs on its own simulator, so the numbers do not depend on how many threads run
 //! them.
@@ -66,6 +73,9 @@ pub const AUTHORS_GEN0: [(&str, f64); 5] = [
     ("q90", 1.686),
 ];
 
+/// The mean of the authors' initial populations (m), SCOPE-reference.md §9.
+pub const AUTHORS_MEAN_GEN0: f64 = 0.777;
+
 /// Options of a check.
 #[derive(Clone, Debug)]
 pub struct CheckOptions {
@@ -83,8 +93,11 @@ pub struct CheckOptions {
     pub genome_tolerance: f64,
     /// Also compare the initial-population quantiles with the authors' ([`AUTHORS_GEN0`]).
     pub calibration: bool,
-    /// Seeds (runs × 100 genomes × 2 methods) of the calibration: 4, i.e. 800 evaluations.
+    /// Seeds (runs × 100 genomes × 2 methods) of the selection sample: 4, i.e. 800 evaluations.
     pub calibration_seeds: usize,
+    /// Seeds of the held-out calibration sample (100 genomes × 2 methods each): 201–215, i.e.
+    /// 3000 evaluations. Must not overlap `seed ..= seed + calibration_seeds`.
+    pub held_out_seeds: Vec<u64>,
     /// Tolerance of the calibration (relative): 0.15.
     pub calibration_tolerance: f64,
     /// Worker threads.
@@ -102,6 +115,7 @@ impl Default for CheckOptions {
             genome_tolerance: 0.10,
             calibration: false,
             calibration_seeds: 4,
+            held_out_seeds: (201..=215).collect(),
             calibration_tolerance: 0.15,
             jobs: 1,
         }
@@ -157,6 +171,10 @@ pub struct Quantiles {
     pub faults: usize,
     /// Trials in which the body tipped over.
     pub tipped_over: usize,
+    /// 95% percentile-bootstrap intervals of q10, q25, median, q75, q90 and the mean, in that
+    /// order (for the calibration samples; see [`Quantiles::with_cis`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ci95: Option<[[f64; 2]; 6]>,
     /// The distances, in trial order (pairs the setting's with the reference's).
     #[serde(skip)]
     pub distances: Vec<f64>,
@@ -175,19 +193,60 @@ impl Quantiles {
             mean: dist.iter().sum::<f64>() / dist.len().max(1) as f64,
             faults,
             tipped_over,
+            ci95: None,
             distances: dist.to_vec(),
         }
     }
 
-    /// The named quantile (`q10`, `q25`, `median`, `q75`, `q90`).
+    /// The same, with the 95% percentile-bootstrap interval of each statistic: 2000 resamples of
+    /// the trials with replacement (seeded, so the intervals repeat), the 2.5% and 97.5%
+    /// quantiles of each statistic over the resamples.
+    pub fn with_cis(mut self) -> Quantiles {
+        use rand::{Rng, SeedableRng};
+        let d = &self.distances;
+        if d.len() < 2 {
+            return self;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
+        let mut stats: [Vec<f64>; 6] = Default::default();
+        let mut r = vec![0.0; d.len()];
+        for _ in 0..2000 {
+            for x in r.iter_mut() {
+                *x = d[rng.random_range(0..d.len())];
+            }
+            for (k, p) in [0.10, 0.25, 0.50, 0.75, 0.90].into_iter().enumerate() {
+                stats[k].push(crate::stats::quantile(&r, p).unwrap_or(f64::NAN));
+            }
+            stats[5].push(r.iter().sum::<f64>() / r.len() as f64);
+        }
+        let ci = |v: &[f64]| {
+            [
+                crate::stats::quantile(v, 0.025).unwrap_or(f64::NAN),
+                crate::stats::quantile(v, 0.975).unwrap_or(f64::NAN),
+            ]
+        };
+        self.ci95 = Some(std::array::from_fn(|k| ci(&stats[k])));
+        self
+    }
+
+    /// The named statistic (`q10`, `q25`, `median`, `q75`, `q90`, `mean`).
     pub fn get(&self, name: &str) -> f64 {
         match name {
             "q10" => self.q10,
             "q25" => self.q25,
             "median" => self.median,
             "q75" => self.q75,
+            "mean" => self.mean,
             _ => self.q90,
         }
+    }
+
+    /// The bootstrap interval of the named statistic, if computed.
+    pub fn ci(&self, name: &str) -> Option<[f64; 2]> {
+        let k = ["q10", "q25", "median", "q75", "q90", "mean"]
+            .iter()
+            .position(|n| *n == name)?;
+        self.ci95.map(|c| c[k])
     }
 }
 
@@ -225,8 +284,11 @@ pub struct Measurement {
     pub random: Quantiles,
     /// The evolved genomes (reset mode, 3 trials each).
     pub genomes: Vec<TrialsStats>,
-    /// The calibration populations, if asked for.
+    /// The calibration's selection sample (the seeds kv was chosen on), if asked for.
     pub calibration: Option<Quantiles>,
+    /// The calibration's held-out sample ([`CheckOptions::held_out_seeds`]), if asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibration_held_out: Option<Quantiles>,
     /// Trials run in all.
     pub trials: usize,
     /// CPU seconds per trial, over every trial of the suite (the standing hold excluded).
@@ -481,10 +543,24 @@ pub fn measure(
     for m in [Method::Scope, Method::Raw] {
         tasks.push(Task::Population(m, opts.seed));
     }
+    let selection: Vec<u64> = (1..=opts.calibration_seeds as u64)
+        .map(|k| opts.seed.wrapping_add(k))
+        .collect();
     if opts.calibration {
-        for k in 1..=opts.calibration_seeds as u64 {
+        if let Some(s) = opts
+            .held_out_seeds
+            .iter()
+            .find(|s| **s == opts.seed || selection.contains(s))
+        {
+            return Err(CheckError::Sim(format!(
+                "calibration seeds: held-out seed {s} is one of the selection seeds {}..={} (or the check's own seed): a held-out sample must not share them",
+                opts.seed,
+                opts.seed.wrapping_add(opts.calibration_seeds as u64)
+            )));
+        }
+        for &s in selection.iter().chain(&opts.held_out_seeds) {
             for m in [Method::Scope, Method::Raw] {
-                tasks.push(Task::Population(m, opts.seed.wrapping_add(k)));
+                tasks.push(Task::Population(m, s));
             }
         }
     }
@@ -566,6 +642,7 @@ pub fn measure(
     let mut stand_gait_h = (f64::NAN, [0, 0]);
     let mut main_pop = Vec::new();
     let mut calib_pop = Vec::new();
+    let mut held_out_pop = Vec::new();
     let mut genomes = vec![None; opts.genomes.len()];
     let mut recorded = BTreeMap::new();
     let (mut trials, mut cpu_s) = (0, 0.0);
@@ -589,8 +666,10 @@ pub fn measure(
                     }
                 }
                 // The calibration is about the setting's own continuous runs, never paired.
-                if s != opts.seed {
+                if selection.contains(&s) {
                     calib_pop.extend(p);
+                } else if s != opts.seed {
+                    held_out_pop.extend(p);
                 }
             }
             Part::Genome(k, g) => genomes[k] = Some(g),
@@ -613,7 +692,8 @@ pub fn measure(
         stand_gait_feet_down: stand_gait_h.1,
         random: quant(&main_pop),
         genomes: genomes.into_iter().flatten().collect(),
-        calibration: opts.calibration.then(|| quant(&calib_pop)),
+        calibration: opts.calibration.then(|| quant(&calib_pop).with_cis()),
+        calibration_held_out: opts.calibration.then(|| quant(&held_out_pop).with_cis()),
         trials,
         cpu_ms_per_trial: if trials > 0 {
             1e3 * cpu_s / trials as f64
@@ -697,15 +777,24 @@ pub fn compare(
             true,
         ));
     }
-    if let Some(c) = &setting.calibration {
+    // The verdict is on the held-out sample; the selection sample is reported beside it.
+    if let Some(c) = setting
+        .calibration_held_out
+        .as_ref()
+        .or(setting.calibration.as_ref())
+    {
         for (q, authors) in AUTHORS_GEN0 {
-            metrics.push(metric(
-                &format!("generation 0 {q} vs the authors' (m)"),
+            let mut m = metric(
+                &format!("held-out generation 0 {q} vs the authors' (m)"),
                 c.get(q),
                 authors,
                 opts.calibration_tolerance,
                 true,
-            ));
+            );
+            m.ci95 = c
+                .ci(q)
+                .map(|[lo, hi]| [lo / authors - 1.0, hi / authors - 1.0]);
+            metrics.push(m);
         }
     }
     let pass = metrics.iter().all(|m| m.pass);
@@ -809,11 +898,8 @@ pub fn render_table(r: &CheckReport) -> String {
         "CPU time per 15 s trial: setting {:.2} ms, reference {:.2} ms ({:.1}x)\n",
         r.setting.cpu_ms_per_trial, r.reference.cpu_ms_per_trial, r.speedup_vs_reference
     ));
-    if let Some(c) = &r.setting.calibration {
-        s.push_str(&format!(
-            "generation 0 ({} evaluations): q10 {:.3}, q25 {:.3}, median {:.3}, q75 {:.3}, q90 {:.3}, mean {:.3} m; {} faults\n",
-            c.n, c.q10, c.q25, c.median, c.q75, c.q90, c.mean, c.faults
-        ));
+    if r.setting.calibration.is_some() {
+        s.push_str(&render_calibration(r));
     }
     s.push_str(if r.pass {
         "\nresult: PASS\n"
@@ -829,5 +915,78 @@ fn fmt_ms(s: f64) -> String {
         format!("{}", ms.round())
     } else {
         format!("{ms:.3}")
+    }
+}
+
+/// The calibration table: the authors' generation 0, the selection sample and the held-out
+/// sample, each statistic with its bootstrap interval and its ratio to the authors'.
+pub fn render_calibration(r: &CheckReport) -> String {
+    const STATS: [&str; 6] = ["q10", "q25", "median", "q75", "q90", "mean"];
+    let mut s = format!(
+        "\n{:<34} {}\n",
+        "generation 0 (m)",
+        STATS.map(|q| format!("{q:>21}")).join("")
+    );
+    let authors = |q: &str| {
+        AUTHORS_GEN0
+            .iter()
+            .find(|(n, _)| *n == q)
+            .map_or(AUTHORS_MEAN_GEN0, |(_, v)| *v)
+    };
+    s.push_str(&format!(
+        "{:<34} {}\n",
+        "authors (115 500 evaluations)",
+        STATS.map(|q| format!("{:>21.3}", authors(q))).join("")
+    ));
+    let samples = [
+        ("selection", r.setting.calibration.as_ref()),
+        ("held-out", r.setting.calibration_held_out.as_ref()),
+    ];
+    for (name, c) in samples {
+        let Some(c) = c else { continue };
+        let label = format!("{name} ({} evaluations)", c.n);
+        let cells = STATS.map(|q| match c.ci(q) {
+            Some([lo, hi]) => format!("{:>7.3} [{lo:.3}, {hi:.3}]", c.get(q)),
+            None => format!("{:>21.3}", c.get(q)),
+        });
+        s.push_str(&format!("{label:<34} {}\n", cells.join("")));
+        let ratios = STATS.map(|q| format!("{:>+20.1}%", 100.0 * (c.get(q) / authors(q) - 1.0)));
+        s.push_str(&format!(
+            "{:<34} {}\n",
+            "  vs the authors'",
+            ratios.join("")
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Quantiles;
+
+    #[test]
+    fn bootstrap_intervals_bracket_each_statistic_and_repeat() {
+        // A skewed sample, like trial distances.
+        let d: Vec<f64> = (1..=3000)
+            .map(|i| (i as f64 / 3000.0).powi(3) * 4.0)
+            .collect();
+        let q = Quantiles::of(&d, 0, 0).with_cis();
+        for name in ["q10", "q25", "median", "q75", "q90", "mean"] {
+            let [lo, hi] = q.ci(name).unwrap();
+            let v = q.get(name);
+            assert!(lo < v && v < hi, "{name}: {v} outside [{lo}, {hi}]");
+            // The interval of a quantile of n = 3000 spans a few percent of the sample, not all.
+            assert!(
+                hi - lo < 0.1 * (q.q90 - q.q10),
+                "{name}: [{lo}, {hi}] too wide"
+            );
+        }
+        assert_eq!(Quantiles::of(&d, 0, 0).with_cis().ci95, q.ci95);
+        // With n = 300 the median's interval is wider than with n = 3000 (√10 by theory).
+        let small: Vec<f64> = d.iter().step_by(10).copied().collect();
+        let qs = Quantiles::of(&small, 0, 0).with_cis();
+        let width = |q: &Quantiles| q.ci("median").map(|[l, h]| h - l).unwrap();
+        let ratio = width(&qs) / width(&q);
+        assert!((2.0..5.0).contains(&ratio), "width ratio {ratio}");
     }
 }

@@ -49,10 +49,15 @@ pub struct Args {
     /// Allowed relative difference of the evolved genomes (they saturate their clamps).
     #[arg(long, default_value_t = 0.10)]
     genome_tolerance: f64,
-    /// Also compare the initial-population quantiles (seeds S+1..S+4 x 100 genomes x scope, raw) with
-    /// the authors' released initial populations, within +-15%.
+    /// Also compare the initial-population quantiles with the authors' released initial
+    /// populations, within +-15%: on a held-out sample (--calibration-seeds) for the verdict,
+    /// beside the selection sample kv was chosen on (seeds S+1..S+4; 800 evaluations).
     #[arg(long)]
     calibration: bool,
+    /// The held-out calibration seeds, an inclusive range A-B (100 genomes x scope, raw each;
+    /// the default 201-215 is 3000 evaluations). Must not overlap S..S+4.
+    #[arg(long, value_name = "A-B", default_value = "201-215")]
+    calibration_seeds: String,
     /// Threads (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -125,6 +130,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         tolerance: args.tolerance,
         genome_tolerance: args.genome_tolerance,
         calibration: args.calibration,
+        held_out_seeds: seed_range(&args.calibration_seeds)?,
         jobs: match args.jobs {
             Some(0) => bail!("--jobs = 0: must be at least 1"),
             Some(j) => j,
@@ -134,7 +140,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     eprintln!(
         "physics-check: {} trials at {} s and at the {} s reference, {} at a time",
-        2 * args.genomes + 3 + 3 * opts.genomes.len() + if args.calibration { 800 } else { 0 },
+        2 * args.genomes
+            + 3
+            + 3 * opts.genomes.len()
+            + if args.calibration {
+                200 * (opts.calibration_seeds + opts.held_out_seeds.len())
+            } else {
+                0
+            },
         cfg.sim.effective_physics_dt_s(),
         args.reference_dt,
         opts.jobs
@@ -159,4 +172,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// An inclusive seed range `A-B` (or a single seed `A`), at most 1000 seeds.
+fn seed_range(text: &str) -> anyhow::Result<Vec<u64>> {
+    let bad = || {
+        anyhow::anyhow!(
+            "--calibration-seeds = {text:?}: must be a range A-B of seeds with A <= B and at most 1000 seeds, e.g. 201-215"
+        )
+    };
+    let (a, b) = text.split_once('-').unwrap_or((text, text));
+    let (a, b): (u64, u64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > b || b - a >= 1000 {
+        return Err(bad());
+    }
+    Ok((a..=b).collect())
 }
