@@ -147,6 +147,14 @@ impl Optimizer for AnyOptimizer {
         self.as_dyn_mut().tell(fitness)
     }
 
+    fn tell_evaluations(&mut self, evals: &[crate::Evaluation]) -> Result<(), EvoError> {
+        self.as_dyn_mut().tell_evaluations(evals)
+    }
+
+    fn descriptor_dims(&self) -> usize {
+        self.as_dyn().descriptor_dims()
+    }
+
     fn generation(&self) -> u64 {
         self.as_dyn().generation()
     }

@@ -98,7 +98,7 @@ pub use error::EvoError;
 pub use es::{EsConfig, MAX_ES_GENOME_LEN, default_popsize};
 pub use ga::{Batch, Breeding, Individual, SteadyStateGa, Told};
 pub use ops::Mutation;
-pub use optimizer::{Optimizer, run_optimizer};
+pub use optimizer::{Evaluation, Optimizer, run_optimizer};
 pub use sep_cmaes::SepCmaes;
 pub use snes::{Snes, SnesParams};
 

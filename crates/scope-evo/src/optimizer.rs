@@ -2,6 +2,17 @@
 
 use crate::{Batch, EvoError, SteadyStateGa};
 
+/// One evaluation as an optimiser is told it: the fitness and, for optimisers that keep an
+/// archive of behaviours (quality diversity: MAP-Elites), the behaviour descriptor the trial
+/// measured (a duty factor per leg, an end-effector position).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    /// The fitness (higher is better; not NaN).
+    pub fitness: f64,
+    /// The behaviour descriptor, if one was measured.
+    pub descriptor: Option<Vec<f64>>,
+}
+
 /// An ask/tell optimiser that **maximises** fitness (higher is better), whatever it does
 /// internally (the evolution strategies minimise `−fitness`).
 ///
@@ -63,6 +74,20 @@ pub trait Optimizer {
     /// better). NaN is rejected (map simulation faults to a number first); on any error the
     /// state is unchanged and the batch stays pending.
     fn tell(&mut self, fitness: &[f64]) -> Result<(), EvoError>;
+
+    /// Reports the pending batch's evaluations with everything they measured, in batch order.
+    /// An optimiser that needs descriptors ([`descriptor_dims`](Self::descriptor_dims) > 0)
+    /// refuses evaluations without them; the others use the fitness alone (the default).
+    fn tell_evaluations(&mut self, evals: &[Evaluation]) -> Result<(), EvoError> {
+        let fitness: Vec<f64> = evals.iter().map(|e| e.fitness).collect();
+        self.tell(&fitness)
+    }
+
+    /// Dimensions of the behaviour descriptor this optimiser needs with every evaluation (0:
+    /// none, the fitness is enough).
+    fn descriptor_dims(&self) -> usize {
+        0
+    }
 
     /// The number of the last batch told (0 before and after batch 0; see
     /// [`is_initialised`](Self::is_initialised)).

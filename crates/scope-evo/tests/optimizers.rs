@@ -425,3 +425,37 @@ fn edge_sizes_work() {
         }
     }
 }
+
+/// `tell_evaluations` is `tell` for the optimisers that need no descriptor: the descriptors
+/// are ignored and the runs stay bit-identical, batch for batch.
+#[test]
+fn telling_evaluations_with_descriptors_is_telling_the_fitness() {
+    for a in Algorithm::ALL {
+        let (mut plain, mut rich) = (new(a, 6, 3), new(a, 6, 3));
+        assert_eq!(rich.descriptor_dims(), 0, "{a}");
+        for _ in 0..5 {
+            let b = plain.ask().unwrap();
+            assert_eq!(rich.ask().unwrap(), b, "{a}");
+            let f: Vec<f64> = b.genomes.iter().map(|x| fitness(x)).collect();
+            plain.tell(&f).unwrap();
+            let evals: Vec<scope_evo::Evaluation> = f
+                .iter()
+                .enumerate()
+                .map(|(i, &fitness)| scope_evo::Evaluation {
+                    fitness,
+                    descriptor: (i % 2 == 0).then(|| vec![i as f64, 0.5]),
+                })
+                .collect();
+            rich.tell_evaluations(&evals).unwrap();
+        }
+        assert_eq!(json(&plain), json(&rich), "{a}");
+        // A wrong count is refused like tell's, leaving the batch pending.
+        let b = rich.ask().unwrap();
+        let one = [scope_evo::Evaluation {
+            fitness: 0.0,
+            descriptor: None,
+        }];
+        assert!(rich.tell_evaluations(&one).is_err() || b.genomes.len() == 1);
+        assert_eq!(rich.ask().unwrap(), b);
+    }
+}

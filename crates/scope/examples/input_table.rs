@@ -99,7 +99,7 @@ fn main() -> anyhow::Result<()> {
     for k in kinds {
         let cfg = arm(k, &base)?;
         let mut enc = inputs::build(&cfg, dims)?;
-        let size = scope::policy::Policy::size_of(&cfg)?;
+        let size = scope::RunSetup::resolve(&cfg)?.size;
         let mut x = vec![0.0; dims.len()];
         let mut out = vec![0.0; enc.len()];
         if cfg.run.method == Method::Pca {

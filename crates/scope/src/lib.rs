@@ -6,38 +6,26 @@
 //!
 //! Data flows one way: pose history ([`scope_sim`]) → compression ([`scope_dct`]) → policy
 //! ([`policy`]) → gait and physics ([`scope_sim`]) → fitness → evolution ([`scope_evo`]) →
-//! report.
+//! report. Everything up to the run loop is the run engine, [`scope_run`]; this crate adds the
+//! command line, the statistics, the report and plots, and the file formats (export, import,
+//! Slurm).
 
-pub mod compare;
-pub mod config;
 pub mod dct_view;
-pub mod evolve;
-pub mod experiment;
 pub mod export;
 pub mod import_authors;
-pub mod inputs;
-pub mod io;
 pub mod matrix;
 pub mod physics_check;
 pub mod plots;
-pub mod policy;
 pub mod replay;
 pub mod report;
-pub mod run_lock;
 pub mod slurm;
 pub mod stats;
 pub mod status;
+pub mod template;
 
-/// Exit code of a run that was asked to stop by a signal (SIGINT, SIGTERM, SIGUSR1) and wrote a
-/// checkpoint first; `--resume` continues it. 75 is `EX_TEMPFAIL` from sysexits.h.
-pub const EXIT_CHECKPOINTED: i32 = 75;
-
-/// The error returned when a run stopped on a signal after writing its checkpoint.
-#[derive(Debug, thiserror::Error)]
-#[error("interrupted by {signal}; checkpoint written to {checkpoint}; continue with --resume")]
-pub struct Interrupted {
-    /// Name of the signal that stopped the run.
-    pub signal: String,
-    /// Where the checkpoint was written.
-    pub checkpoint: String,
-}
+// The run engine lives in `scope-run`; its modules are re-exported so that `scope::config`,
+// `scope::evolve` and the rest keep their paths.
+pub use scope_run::{
+    EXIT_CHECKPOINTED, Eval, Evaluator, Interrupted, RunSetup, compare, config, error, eval,
+    evolve, experiment, inputs, io, par_evaluate, policy, pool, run_folder, run_lock, setup,
+};

@@ -246,7 +246,7 @@ fn cli_writes_pages_from_a_gait_a_trace_and_a_genome() {
         method: cfg.run.method,
         fitness: 1.5,
         generation: 7,
-        genome: vec![0.0; cfg.genome_len().unwrap()],
+        genome: vec![0.0; scope::RunSetup::resolve(&cfg).unwrap().size.genes],
         config: cfg,
         mask: None,
         inputs: None,

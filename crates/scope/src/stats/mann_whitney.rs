@@ -25,19 +25,10 @@ use std::str::FromStr;
 
 use serde::Serialize;
 
-use super::{StatsError, check};
+/// The direction of a test; defined with the experiment plans that state it.
+pub use scope_run::Alternative;
 
-/// The alternative hypothesis, about the first sample relative to the second.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Alternative {
-    /// The first sample is stochastically greater than the second.
-    Greater,
-    /// The first sample is stochastically less than the second.
-    Less,
-    /// The distributions differ.
-    TwoSided,
-}
+use super::{StatsError, check};
 
 /// How the p-value is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -51,17 +42,6 @@ pub enum Method {
     Asymptotic,
 }
 
-impl Alternative {
-    /// The name used on the command line and in JSON.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Alternative::Greater => "greater",
-            Alternative::Less => "less",
-            Alternative::TwoSided => "two-sided",
-        }
-    }
-}
-
 impl Method {
     /// The name used on the command line and in JSON.
     pub fn as_str(self) -> &'static str {
@@ -73,29 +53,9 @@ impl Method {
     }
 }
 
-impl fmt::Display for Alternative {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Alternative {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "greater" => Ok(Alternative::Greater),
-            "less" => Ok(Alternative::Less),
-            "two-sided" => Ok(Alternative::TwoSided),
-            _ => Err(format!(
-                "unknown alternative {s:?}; expected greater, less or two-sided"
-            )),
-        }
     }
 }
 

@@ -109,7 +109,7 @@ pub fn compare(
     let plan = spec.plan();
     // Validate once up front, so a bad config is one error rather than one per run.
     for a in &plan.arms {
-        a.config.validate()?;
+        crate::setup::RunSetup::resolve(&a.config)?;
     }
     Ok(crate::experiment::run_all(
         &plan, root, jobs, stop, observer,

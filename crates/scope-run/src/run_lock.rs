@@ -90,7 +90,7 @@ impl RunLock {
             Err(fs::TryLockError::Error(e)) => return Err(io(e)),
         }
         file.set_len(0).map_err(io)?;
-        file.write_all(format!("{} {}\n", host_name(), std::process::id()).as_bytes())
+        file.write_all(format!("{} {}\n", crate::io::host_name(), std::process::id()).as_bytes())
             .map_err(io)?;
         Ok(RunLock { _file: file, path })
     }
@@ -118,17 +118,6 @@ fn read_holder(path: &Path) -> String {
     "another process (which has not recorded its pid)".into()
 }
 
-/// This machine's host name, as `progress.json` records it.
-fn host_name() -> String {
-    // The same sources as evolve.rs uses for progress.json, so the two files agree.
-    fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|s| s.trim().to_string())
-        .or_else(|_| std::env::var("HOSTNAME"))
-        .ok()
-        .filter(|h| !h.is_empty() && !h.contains(char::is_whitespace))
-        .unwrap_or_else(|| "unknown".into())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,7 +128,7 @@ mod tests {
         let first = RunLock::acquire(dir.path()).unwrap();
         let content = fs::read_to_string(first.path()).unwrap();
         let pid = std::process::id().to_string();
-        assert_eq!(content, format!("{} {pid}\n", host_name()));
+        assert_eq!(content, format!("{} {pid}\n", crate::io::host_name()));
 
         let err = RunLock::acquire(dir.path()).unwrap_err();
         let msg = err.to_string();
@@ -148,7 +137,7 @@ mod tests {
             "run folder {} is in use by pid {pid} on host {} (lock file {}); wait for it to \
              finish or stop it",
             dir.path().display(),
-            host_name(),
+            crate::io::host_name(),
             dir.path().join(LOCK_FILE).display()
         );
         assert_eq!(msg, want);
@@ -172,7 +161,10 @@ mod tests {
         .unwrap();
         let lock = RunLock::acquire(dir.path()).unwrap();
         let content = fs::read_to_string(lock.path()).unwrap();
-        assert_eq!(content, format!("{} {}\n", host_name(), std::process::id()));
+        assert_eq!(
+            content,
+            format!("{} {}\n", crate::io::host_name(), std::process::id())
+        );
     }
 
     #[test]

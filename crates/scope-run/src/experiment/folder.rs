@@ -158,9 +158,9 @@ pub fn prepare(plan: &ExperimentPlan, dir: &Path) -> Result<PathBuf, FolderError
         let alt = a
             .alternative
             .map(|x| match x {
-                crate::stats::Alternative::Greater => "greater",
-                crate::stats::Alternative::Less => "less",
-                crate::stats::Alternative::TwoSided => "two-sided",
+                crate::Alternative::Greater => "greater",
+                crate::Alternative::Less => "less",
+                crate::Alternative::TwoSided => "two-sided",
             })
             .unwrap_or("")
             .to_string();

@@ -2,7 +2,7 @@
 //! seeds shared across arms), its folder ([`folder`]: what ran, so that re-running resumes and
 //! a changed arm is refused) and the work queue ([`queue`]). `scope compare` is the two-arm
 //! case; `scope report` reads the tree; `scope experiment slurm` runs the same runs as a job
-//! array (`crate::slurm`).
+//! array (the `scope` crate's `slurm` module).
 //!
 //! The tree: `DIR/experiment.toml`, `DIR/<arm>/arm.toml`, `DIR/<arm>/run-<i>/` (a `scope
 //! evolve` run folder, docs/design.md).

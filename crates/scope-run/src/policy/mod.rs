@@ -140,13 +140,6 @@ impl Policy {
         })
     }
 
-    /// The sizes of `cfg`'s policy for its robot (loads the robot's layout).
-    pub fn size_of(cfg: &Config) -> Result<PolicySize, ConfigError> {
-        let robot = scope_sim::RobotLayout::load(&cfg.sim)
-            .map_err(|e| ConfigError::Section(e.to_string()))?;
-        Ok(Policy::new(cfg, &robot)?.size())
-    }
-
     /// Sizes: features, genes, active genes, gait parameters.
     pub fn size(&self) -> PolicySize {
         PolicySize {
@@ -209,9 +202,4 @@ impl Controller for Policy {
         self.encoder.encode(x, &mut self.c);
         self.head.act(&self.c, x, out);
     }
-}
-
-/// Genes per genome of `cfg`'s policy on its robot.
-pub fn genome_len(cfg: &Config) -> Result<usize, ConfigError> {
-    Ok(Policy::size_of(cfg)?.genes)
 }

@@ -1,4 +1,5 @@
-//! File output that never leaves a half-written file behind.
+//! File output that never leaves a half-written file behind, and what a writer records about
+//! itself (host, time) in the files it writes.
 
 use std::fs;
 use std::io::Write;
@@ -29,6 +30,34 @@ fn tmp_path(path: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// `v` as pretty JSON with a final newline: how every record of a run folder is written.
+pub fn json_bytes<T: serde::Serialize>(v: &T) -> Vec<u8> {
+    // Our own plain data types always serialise; an empty object is a safe fallback.
+    let mut s = serde_json::to_vec_pretty(v).unwrap_or_else(|_| b"{}".to_vec());
+    s.push(b'\n');
+    s
+}
+
+/// Seconds since the Unix epoch (0 if the clock is before it).
+pub fn now_unix() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0)
+}
+
+/// This machine's host name, as `progress.json` and the run lock record it: the kernel's, else
+/// `$HOSTNAME`, else `unknown` (also for an empty name or one with white space, which would
+/// break the lock file's `HOST PID` line).
+pub fn host_name() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .ok()
+        .filter(|h| !h.is_empty() && !h.contains(char::is_whitespace))
+        .unwrap_or_else(|| "unknown".into())
 }
 
 #[cfg(test)]

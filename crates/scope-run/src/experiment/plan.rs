@@ -28,8 +28,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::Alternative;
 use crate::config::{self, Config, ConfigError};
-use crate::stats::Alternative;
 
 /// `[experiment]` of an experiment file.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -297,7 +297,8 @@ impl ExperimentPlan {
                 cfg.run.evaluations = None;
             }
             cfg.run.seed = e.seed_base;
-            cfg.validate().map_err(arm_err)?;
+            // Every check, the robot's included: a bad arm is refused before any run starts.
+            crate::setup::RunSetup::resolve(&cfg).map_err(arm_err)?;
             arms.push(Arm {
                 name: a.name.clone(),
                 config: cfg,
@@ -359,7 +360,7 @@ impl ExperimentPlan {
         match c.optimizer.algorithm {
             scope_evo::Algorithm::Ssga => c.ga.population as u64 + 2 * c.run.generations,
             _ => {
-                let genes = crate::policy::genome_len(c).unwrap_or(2);
+                let genes = crate::setup::RunSetup::resolve(c).map_or(2, |s| s.size.genes);
                 let l = c.optimizer.es().lambda(genes) as u64;
                 l * (c.run.generations + 1)
             }

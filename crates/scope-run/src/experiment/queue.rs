@@ -51,26 +51,11 @@ pub fn run_all(
     observer: &dyn Observer,
 ) -> QueueOutcome {
     let ids = plan.run_ids(root);
-    let next = AtomicUsize::new(0);
-    let ends: Vec<std::sync::Mutex<Option<End>>> =
-        ids.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    let worker = || {
-        loop {
-            let i = next.fetch_add(1, Ordering::SeqCst);
-            let Some(id) = ids.get(i) else { break };
-            let end = if stop.load(Ordering::SeqCst) != 0 {
-                End::Stopped
-            } else {
-                run_one(plan, id, &stop, observer)
-            };
-            if let Ok(mut slot) = ends[i].lock() {
-                *slot = Some(end);
-            }
-        }
-    };
-    std::thread::scope(|s| {
-        for _ in 0..jobs.max(1).min(ids.len().max(1)) {
-            s.spawn(worker);
+    let ends = crate::pool::map(jobs, &ids, |_, id| {
+        if stop.load(Ordering::SeqCst) != 0 {
+            End::Stopped
+        } else {
+            run_one(plan, id, &stop, observer)
         }
     });
     let mut out = QueueOutcome {
@@ -79,7 +64,7 @@ pub fn run_all(
         stopped: Vec::new(),
     };
     for (id, end) in ids.into_iter().zip(ends) {
-        match end.into_inner().ok().flatten().unwrap_or(End::Stopped) {
+        match end {
             End::Done(s) => out.finished.push((id, s)),
             End::Failed(e) => out.failed.push((id, e)),
             End::Stopped => out.stopped.push(id),

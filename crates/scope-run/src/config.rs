@@ -391,14 +391,9 @@ impl Config {
         format!("sha256:{hex}")
     }
 
-    /// Genes per chromosome of the configured policy on the configured robot
-    /// ([`crate::policy`]).
-    pub fn genome_len(&self) -> Result<usize, ConfigError> {
-        crate::policy::genome_len(self)
-    }
-
-    /// Checks every section; the first problem found is returned, naming field, value and the
-    /// allowed range.
+    /// Checks every field on its own; the first problem found is returned, naming field, value
+    /// and the allowed range. Checks that need the robot (the block against the history, the
+    /// genome against the GA) are [`crate::setup::RunSetup::resolve`]'s.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let invalid = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
             field: field.into(),
@@ -450,21 +445,6 @@ impl Config {
                     ),
                 ));
             }
-        }
-        // Builds the policy for the robot: checks the compression and policy fields against
-        // the robot's shape (with an energy-chosen block the k2 is chosen at run time).
-        if self.compression.energy.is_none() {
-            let size = crate::policy::Policy::size_of(self)?;
-            if size.genes < 2 && self.optimizer.algorithm == Algorithm::Ssga {
-                return Err(invalid(
-                    "run.method",
-                    self.run.method.to_string(),
-                    "gives a genome of fewer than 2 genes, which the GA's crossover cannot cut",
-                ));
-            }
-        } else {
-            scope_sim::RobotLayout::load(&self.sim)
-                .map_err(|e| ConfigError::Section(e.to_string()))?;
         }
         Ok(())
     }
@@ -563,22 +543,15 @@ mod tests {
 
     #[test]
     fn bad_values_name_field_value_and_range() {
-        let mut c = Config::default();
-        c.compression.k2 = 451;
-        let msg = c.validate().unwrap_err().to_string();
-        assert!(msg.contains("compression.k2 = 451"), "{msg}");
-        assert!(msg.contains("450"), "{msg}");
-
+        use crate::setup::RunSetup;
+        let genes = |c: &Config| RunSetup::resolve(c).map(|s| s.size.genes);
         let mut c = Config::default();
         c.compression.k1 = 0;
-        let msg = c.validate().unwrap_err().to_string();
+        let msg = genes(&c).unwrap_err().to_string();
         assert!(msg.contains("compression.k1 = 0"), "{msg}");
         // Above the legs, k1 is clamped: 7 rows of a 6-legged robot are its 6.
         c.compression.k1 = 7;
-        assert_eq!(
-            c.genome_len().unwrap(),
-            Config::default().genome_len().unwrap()
-        );
+        assert_eq!(genes(&c).unwrap(), genes(&Config::default()).unwrap());
 
         let mut c = Config::default();
         c.run.generations = 0;

@@ -1,0 +1,168 @@
+//! The one door to the robot: genomes in, fitness and trial records out.
+//!
+//! [`Evaluator`] is one simulator and one policy, evaluating a batch **in order**: in
+//! continuous mode each trial starts where the last one left the robot, and fitted encoders
+//! (PCA) fit on a batch's histories, so order is part of the result. [`par_evaluate`] is the
+//! parallel form for independent trials (reset mode, a test suite): each item gets a fresh
+//! evaluator of the same setup, so its result is a function of (setup, genome) alone and does
+//! not depend on `jobs`.
+
+use scope_sim::{Simulator, TrialResult};
+
+use crate::config::ConfigError;
+use crate::policy::Policy;
+use crate::setup::RunSetup;
+
+/// One evaluated genome: the fitness the optimiser is told and the trial it came from.
+#[derive(Clone, Debug)]
+pub struct Eval {
+    /// The trial's distance (m), or 0 when the simulator faulted ([`fitness`]).
+    pub fitness: f64,
+    /// Everything the trial measured (distance, clamps, tip-over, fault, heights).
+    pub trial: TrialResult,
+}
+
+/// Fitness of a trial for the optimiser: its distance, or 0 when the simulator faulted or the
+/// distance is not finite.
+pub fn fitness(r: &TrialResult) -> f64 {
+    if r.fault.is_some() || !r.distance_m.is_finite() {
+        0.0
+    } else {
+        r.distance_m
+    }
+}
+
+/// A simulator and a policy: evaluates genomes one trial each, in order.
+pub struct Evaluator {
+    sim: Simulator,
+    policy: Policy,
+}
+
+impl Evaluator {
+    /// A fresh evaluator of `setup`: a new simulator (sensor noise seeded from the run's seed)
+    /// and a new policy.
+    pub fn new(setup: &RunSetup) -> Result<Evaluator, ConfigError> {
+        Ok(Evaluator {
+            sim: setup.simulator()?,
+            policy: setup.policy()?,
+        })
+    }
+
+    /// An evaluator of a simulator and a policy already set up (a resumed run's, restored from
+    /// its checkpoint).
+    pub fn from_parts(sim: Simulator, policy: Policy) -> Evaluator {
+        Evaluator { sim, policy }
+    }
+
+    /// Runs one trial of each genome, in order, and then tells the encoder the batch ended (PCA
+    /// fits after its first batch). Errors only for a genome of the wrong length.
+    pub fn evaluate_batch(&mut self, genomes: &[Vec<f64>]) -> Result<Vec<Eval>, ConfigError> {
+        let mut out = Vec::with_capacity(genomes.len());
+        for g in genomes {
+            self.policy.set_genome(g)?;
+            let trial = self.sim.run_trial(&mut self.policy);
+            out.push(Eval {
+                fitness: fitness(&trial),
+                trial,
+            });
+        }
+        self.policy.end_batch()?;
+        Ok(out)
+    }
+
+    /// The simulator (for snapshots).
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// The policy (for its sizes and fitted state).
+    pub fn policy(&self) -> &Policy {
+        &self.policy
+    }
+}
+
+/// One trial of each genome, each on a fresh evaluator of `setup`, on at most `jobs` threads,
+/// in genome order. For independent trials (reset mode): the result for a genome is the same
+/// whatever `jobs` is and whichever genomes come before it.
+pub fn par_evaluate(
+    setup: &RunSetup,
+    jobs: usize,
+    genomes: &[Vec<f64>],
+) -> Result<Vec<Eval>, ConfigError> {
+    crate::pool::map(jobs, genomes, |_, g| {
+        let mut ev = Evaluator::new(setup)?;
+        let mut e = ev.evaluate_batch(std::slice::from_ref(g))?;
+        e.pop()
+            .ok_or_else(|| ConfigError::Section("evaluation: no trial ran".into()))
+    })
+    .into_iter()
+    .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    fn genomes(n: usize, len: usize) -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|k| {
+                (0..len)
+                    .map(|i| ((i * 7 + k * 13) as f64 * 0.61).sin())
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn setup(mode: scope_sim::TrialMode) -> RunSetup {
+        let mut c = Config::default();
+        c.sim.mode = mode;
+        // Short trials: this tests the bookkeeping, not the gait.
+        c.sim.trial_steps = 60;
+        RunSetup::resolve(&c).unwrap()
+    }
+
+    #[test]
+    fn parallel_evaluation_is_independent_of_jobs_and_order() {
+        let s = setup(scope_sim::TrialMode::Reset);
+        let g = genomes(5, s.size.genes);
+        let one = par_evaluate(&s, 1, &g).unwrap();
+        let two = par_evaluate(&s, 2, &g).unwrap();
+        let f = |e: &[Eval]| e.iter().map(|x| x.fitness.to_bits()).collect::<Vec<_>>();
+        assert_eq!(f(&one), f(&two));
+        // Genome 3 alone gives what it gave among the others.
+        let alone = par_evaluate(&s, 2, &g[3..4]).unwrap();
+        assert_eq!(alone[0].fitness.to_bits(), one[3].fitness.to_bits());
+        // A fresh evaluator's first trial is the same trial.
+        let mut ev = Evaluator::new(&s).unwrap();
+        let first = ev.evaluate_batch(&g[3..4]).unwrap();
+        assert_eq!(first[0].fitness.to_bits(), one[3].fitness.to_bits());
+        assert!(one.iter().any(|e| e.fitness != one[0].fitness));
+    }
+
+    #[test]
+    fn in_order_evaluation_carries_the_robot_from_trial_to_trial() {
+        let s = setup(scope_sim::TrialMode::Continuous);
+        let g = genomes(3, s.size.genes);
+        let mut ev = Evaluator::new(&s).unwrap();
+        let batch = ev.evaluate_batch(&g).unwrap();
+        // The same evaluations one by one on one evaluator are the same trials...
+        let mut ev2 = Evaluator::new(&s).unwrap();
+        for (k, gk) in g.iter().enumerate() {
+            let e = ev2.evaluate_batch(std::slice::from_ref(gk)).unwrap();
+            assert_eq!(e[0].fitness.to_bits(), batch[k].fitness.to_bits());
+        }
+        // ...but genome 2 on a fresh robot is not (continuous mode: it starts elsewhere).
+        let fresh = par_evaluate(&s, 1, &g[2..3]).unwrap();
+        assert_ne!(fresh[0].trial.distance_m, batch[2].trial.distance_m);
+    }
+
+    #[test]
+    fn a_genome_of_the_wrong_length_is_an_error() {
+        let s = setup(scope_sim::TrialMode::Reset);
+        let err = par_evaluate(&s, 2, &[vec![0.0; 3]])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("3 genes") && err.contains("108"), "{err}");
+    }
+}
