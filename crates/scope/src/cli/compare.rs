@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use scope::compare::{self, CompareObserver, CompareSpec, RunId};
 use scope::evolve::{BatchInfo, Outcome};
@@ -150,38 +149,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let outcome = compare::compare(&spec, &args.out, jobs, stop.clone(), &bars)?;
     bars.bar.finish_and_clear();
-    eprintln!(
-        "compare: {} finished, {} failed, {} stopped in {:.1} s",
-        outcome.finished.len(),
-        outcome.failed.len(),
-        outcome.stopped.len(),
-        started.elapsed().as_secs_f64()
-    );
-    if !outcome.stopped.is_empty() {
-        let sig = stop.load(Ordering::SeqCst);
-        return Err(anyhow::Error::new(scope::Interrupted {
-            signal: scope::evolve::signal_name(sig),
-            checkpoint: args.out.display().to_string(),
-        }));
-    }
-    if !outcome.failed.is_empty() {
-        anyhow::bail!(
-            "{} of {} runs failed (first: {}: {})",
-            outcome.failed.len(),
-            spec.runs * spec.methods.len(),
-            outcome.failed[0].0.dir.display(),
-            outcome.failed[0].1
-        );
-    }
+    super::queue_result(
+        "compare",
+        &outcome,
+        spec.runs * spec.methods.len(),
+        started,
+        &stop,
+        &args.out,
+    )?;
     if !args.no_report {
-        let (rep, files) =
-            scope::report::write_report(&args.out, &scope::report::ReportOptions::default())
-                .context("report")?;
-        for w in &rep.warnings {
-            eprintln!("warning: {w}");
-        }
-        super::report::print_summary(&rep);
-        eprintln!("compare: report -> {}", files.markdown.display());
+        super::write_report(
+            "compare",
+            &args.out,
+            &scope::report::ReportOptions::default(),
+        )?;
     }
     Ok(())
 }

@@ -2,9 +2,7 @@
 //! a base config, arms as overlays; `scope::experiment`).
 
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
 
-use anyhow::Context;
 use scope::experiment::{self, ExperimentPlan, Overrides};
 
 use super::compare::Bars;
@@ -98,8 +96,7 @@ fn show(a: ShowArgs) -> anyhow::Result<()> {
     );
     for (k, arm) in plan.arms.iter().enumerate() {
         // An energy-chosen block is chosen by probing the robot's first control cycle.
-        let eff = scope::evolve::effective_config(&arm.config, &mut Default::default())?;
-        let size = scope::policy::Policy::size_of(&eff).ok();
+        let size = Some(scope::RunSetup::resolve(&arm.config)?.size);
         let c = &arm.config;
         println!(
             "{:<22} {:<18} {:>6} {:>7} {:>7} {:>12}  {}",
@@ -146,39 +143,13 @@ fn run_local(a: RunArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let outcome = experiment::run_all(&plan, &a.out, jobs, stop.clone(), &bars);
     bars.bar.finish_and_clear();
-    eprintln!(
-        "experiment: {} finished, {} failed, {} stopped in {:.1} s",
-        outcome.finished.len(),
-        outcome.failed.len(),
-        outcome.stopped.len(),
-        started.elapsed().as_secs_f64()
-    );
-    if !outcome.stopped.is_empty() {
-        let sig = stop.load(Ordering::SeqCst);
-        return Err(anyhow::Error::new(scope::Interrupted {
-            signal: scope::evolve::signal_name(sig),
-            checkpoint: a.out.display().to_string(),
-        }));
-    }
-    if !outcome.failed.is_empty() {
-        anyhow::bail!(
-            "{} of {runs} runs failed (first: {}: {})",
-            outcome.failed.len(),
-            outcome.failed[0].0.dir.display(),
-            outcome.failed[0].1
-        );
-    }
+    super::queue_result("experiment", &outcome, runs, started, &stop, &a.out)?;
     if !a.no_report {
         let opts = scope::report::ReportOptions {
             control: plan.control.clone(),
             ..scope::report::ReportOptions::default()
         };
-        let (rep, files) = scope::report::write_report(&a.out, &opts).context("report")?;
-        for w in &rep.warnings {
-            eprintln!("warning: {w}");
-        }
-        super::report::print_summary(&rep);
-        eprintln!("experiment: report -> {}", files.markdown.display());
+        super::write_report("experiment", &a.out, &opts)?;
     }
     Ok(())
 }

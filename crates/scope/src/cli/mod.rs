@@ -166,6 +166,56 @@ impl ConfigArgs {
     }
 }
 
+/// Reports how a queue of runs ended (`what`: `compare`, `experiment`) and turns it into the
+/// command's result: an [`scope::Interrupted`] error when runs were stopped by a signal (exit
+/// code 75), an error naming the first failure, or `Ok` when every run finished.
+pub fn queue_result(
+    what: &str,
+    outcome: &scope::experiment::QueueOutcome,
+    runs: usize,
+    started: std::time::Instant,
+    stop: &std::sync::atomic::AtomicUsize,
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    eprintln!(
+        "{what}: {} finished, {} failed, {} stopped in {:.1} s",
+        outcome.finished.len(),
+        outcome.failed.len(),
+        outcome.stopped.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if !outcome.stopped.is_empty() {
+        let sig = stop.load(std::sync::atomic::Ordering::SeqCst);
+        return Err(anyhow::Error::new(scope::Interrupted {
+            signal: scope::evolve::signal_name(sig),
+            checkpoint: out.display().to_string(),
+        }));
+    }
+    if let Some((id, err)) = outcome.failed.first() {
+        anyhow::bail!(
+            "{} of {runs} runs failed (first: {}: {err})",
+            outcome.failed.len(),
+            id.dir.display(),
+        );
+    }
+    Ok(())
+}
+
+/// Writes the report of the tree `out`, prints its warnings and summary, and says where it is.
+pub fn write_report(
+    what: &str,
+    out: &std::path::Path,
+    opts: &scope::report::ReportOptions,
+) -> anyhow::Result<()> {
+    let (rep, files) = scope::report::write_report(out, opts).context("report")?;
+    for w in &rep.warnings {
+        eprintln!("warning: {w}");
+    }
+    report::print_summary(&rep);
+    eprintln!("{what}: report -> {}", files.markdown.display());
+    Ok(())
+}
+
 /// Parses `--methods scope,raw` (already split at commas by clap), refusing duplicates.
 pub fn parse_methods(names: &[String]) -> anyhow::Result<Vec<scope::config::Method>> {
     let mut out = Vec::new();
