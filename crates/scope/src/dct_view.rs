@@ -187,16 +187,16 @@ pub fn write_pngs(
     let mut written = Vec::new();
     for name in PNG_NAMES {
         let path = out_dir.join(name);
-        let tmp = out_dir.join(format!(".{name}.tmp.png"));
         let drawn = match name {
-            "pose-history.png" => draw_png(&tmp, (1100, 620), |a| draw_pose(a, view, subtitle)),
-            "dct-magnitude.png" => draw_png(&tmp, (1100, 620), |a| draw_dct(a, view, subtitle)),
-            _ => draw_png(&tmp, (900, 520), |a| draw_energy(a, view, subtitle)),
+            "pose-history.png" => draw_png(&path, (1100, 620), |a| draw_pose(a, view, subtitle)),
+            "dct-magnitude.png" => draw_png(&path, (1100, 620), |a| draw_dct(a, view, subtitle)),
+            _ => draw_png(&path, (900, 520), |a| draw_energy(a, view, subtitle)),
         };
-        let result = drawn.and_then(|()| std::fs::rename(&tmp, &path).map_err(|e| e.to_string()));
-        if let Err(message) = result {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(DctViewError::Png { path, message });
+        if let Err(e) = drawn {
+            return Err(DctViewError::Png {
+                path,
+                message: e.to_string(),
+            });
         }
         written.push(path);
     }
@@ -206,15 +206,17 @@ pub fn write_pngs(
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// A white picture drawn by `f`, written atomically ([`crate::plots::write_png_atomic`]).
 fn draw_png(
     path: &Path,
     size: (u32, u32),
     f: impl FnOnce(&Area) -> DrawResult,
-) -> Result<(), String> {
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    f(&root).map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+) -> Result<(), crate::plots::PlotError> {
+    let draw_err = |e: String| crate::plots::PlotError::Draw(e);
+    crate::plots::write_png_atomic(path, size, |root| {
+        root.fill(&WHITE).map_err(|e| draw_err(e.to_string()))?;
+        f(root).map_err(|e| draw_err(e.to_string()))
+    })
 }
 
 /// Piecewise-linear colour map through `stops` (evenly spaced), `t` in [0, 1].

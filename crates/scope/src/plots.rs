@@ -138,8 +138,7 @@ pub fn curves_svg_with(
     Ok(svg)
 }
 
-/// Renders the curve plot as a PNG file at `path`, atomically: drawn to a temporary sibling
-/// (`.<stem>.tmp.png`, the backend picks the format from the extension) and renamed.
+/// Renders the curve plot as a PNG file at `path`, atomically ([`write_png_atomic`]).
 pub fn write_curves_png(
     path: &Path,
     title: &str,
@@ -157,14 +156,28 @@ pub fn write_curves_png_with(
     series: &[CurveSeries],
     reference: &[ReferenceCurve],
 ) -> Result<(), PlotError> {
+    write_png_atomic(path, PLOT_SIZE, |root| {
+        draw_curves(root, title, x_label, series, reference)
+    })
+}
+
+/// A PNG of `size` pixels drawn by `draw` and written to `path` atomically: drawn to a
+/// temporary sibling (`.<stem>.tmp.png`; the backend picks the format from the extension),
+/// then renamed over `path`, so a reader sees the old picture or the new one, never half of
+/// one. The temporary file is removed on error.
+pub fn write_png_atomic(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{stem}.tmp.png"));
     let result = (|| {
-        let root = BitMapBackend::new(&tmp, PLOT_SIZE).into_drawing_area();
-        draw_curves(&root, title, x_label, series, reference)?;
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        draw(&root)?;
         root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
         drop(root);
         std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
@@ -343,25 +356,9 @@ pub fn write_forest_png(
     x_label: &str,
     rows: &[ForestRow],
 ) -> Result<(), PlotError> {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{stem}.tmp.png"));
-    let result = (|| {
-        let root = BitMapBackend::new(&tmp, forest_size(rows.len())).into_drawing_area();
-        draw_forest(&root, title, x_label, rows)?;
-        root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
-        drop(root);
-        std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-            path: path.display().to_string(),
-            source,
-        })
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    write_png_atomic(path, forest_size(rows.len()), |root| {
+        draw_forest(root, title, x_label, rows)
+    })
 }
 
 fn forest_size(rows: usize) -> (u32, u32) {
