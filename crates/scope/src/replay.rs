@@ -379,7 +379,7 @@ pub fn render_html(
     // Inside <script>, "</script" would end the element: JSON allows "\u003c" for '<' in strings
     // (numbers never contain it), so escape every '<'.
     let json = serde_json::to_string(&data)?.replace('<', "\\u003c");
-    Ok(fill(
+    Ok(crate::template::fill(
         TEMPLATE,
         &[
             ("__TITLE__", &html_escape(&meta.title)),
@@ -396,31 +396,6 @@ pub fn extract_data(html: &str) -> Option<ReplayData> {
     let start = html.find(open)? + open.len();
     let len = html[start..].find("</script>")?;
     serde_json::from_str(&html[start..start + len]).ok()
-}
-
-/// Replaces each placeholder of `template` once, in one pass, so that text substituted for one
-/// placeholder is never scanned for another.
-fn fill(template: &str, subs: &[(&str, &str)]) -> String {
-    let mut out =
-        String::with_capacity(template.len() + subs.iter().map(|s| s.1.len()).sum::<usize>());
-    let mut rest = template;
-    loop {
-        let next = subs
-            .iter()
-            .filter_map(|(k, v)| rest.find(k).map(|at| (at, *k, *v)))
-            .min_by_key(|s| s.0);
-        match next {
-            Some((at, key, value)) => {
-                out.push_str(&rest[..at]);
-                out.push_str(value);
-                rest = &rest[at + key.len()..];
-            }
-            None => {
-                out.push_str(rest);
-                return out;
-            }
-        }
-    }
 }
 
 /// Escapes text for an HTML element's content.
@@ -474,12 +449,6 @@ fn check_finite(trace: &[TraceRow], robot: &RobotLayout) -> Result<(), ReplayErr
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fill_replaces_each_placeholder_once_without_rescanning() {
-        let out = fill("a __X__ b __Y__ c", &[("__X__", "__Y__"), ("__Y__", "y")]);
-        assert_eq!(out, "a __Y__ b y c");
-    }
 
     #[test]
     fn assets_have_no_stray_placeholders_or_script_ends() {

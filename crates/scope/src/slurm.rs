@@ -42,6 +42,9 @@ use crate::io::write_atomic;
 pub const SBATCH_FILE: &str = "scope.sbatch";
 /// Name of the resolved config inside the output folder.
 pub const CONFIG_FILE: &str = "config.toml";
+
+/// The batch script, with `__NAME__` placeholders ([`ArrayJob::sbatch_script`] fills them).
+pub const SBATCH_TEMPLATE: &str = include_str!("../templates/scope.sbatch");
 /// Name of the compare spec inside the output folder (shared with `scope compare`).
 pub const SPEC_FILE: &str = "compare.toml";
 /// Folder of the per-run logs inside the output folder.
@@ -452,197 +455,86 @@ impl ArrayJob {
         }
     }
 
-    /// The batch script. Self-contained: absolute paths to the executable, the config and the
-    /// run folders; the seed table is written out so no 64-bit arithmetic happens in bash.
+    /// The batch script ([`SBATCH_TEMPLATE`] filled in). Self-contained: absolute paths to the
+    /// executable, the config and the run folders; the seed table is written out so no 64-bit
+    /// arithmetic happens in bash. The traps come first, so a warning that arrives before the
+    /// child exists is remembered and forwarded as soon as it does; an array index past this
+    /// script's own tasks is refused, so `sbatch --array=...` on the wrong script cannot run
+    /// another array's task.
     pub fn sbatch_script(&self, array: usize) -> String {
-        let out = self.out_dir.to_string_lossy();
+        let out = self.out_dir.to_string_lossy().into_owned();
         let n = self.runs;
         let (offset, len) = self.array_tasks(array);
-        let mut s = String::new();
-        let mut line = |l: &str| {
-            s.push_str(l);
-            s.push('\n');
-        };
-        line("#!/bin/bash");
-        line(&format!(
-            "# Written by `scope slurm` (scope {}). Submit with:  sbatch {out}/{}",
-            env!("CARGO_PKG_VERSION"),
-            self.sbatch_name(array)
-        ));
-        line(&format!("# Watch with:  scope status {out}"));
-        line("#");
-        if self.arrays() > 1 {
-            line(&format!(
-                "# Array {array} of {}: tasks {offset}-{} (task t = OFFSET + the array index).",
+        let array_note = if self.arrays() > 1 {
+            format!(
+                "# Array {array} of {}: tasks {offset}-{} (task t = OFFSET + the array index).\n",
                 self.arrays(),
                 offset + len - 1
-            ));
-        }
-        line(&format!(
-            "# One array task per (arm, run). Task t is run i = t % {n} of arm ARMS[t / {n}],"
-        ));
-        line("# with seed SEEDS[i] = seed_base + i (the seeds `scope compare` uses) and folder");
-        line("# <out>/<arm>/run-<i>:");
-        for (k, a) in self.arms.iter().enumerate() {
-            line(&format!(
-                "#   tasks {}-{}: {} runs 0-{}, seeds {}-{}",
-                k * n,
-                k * n + n - 1,
-                a.name,
-                n - 1,
-                compare::run_seed(self.seed_base, 0),
-                compare::run_seed(self.seed_base, n - 1)
-            ));
-        }
-        line("#");
-        line(&format!(
-            "# {} s before the time limit Slurm sends SIGUSR1 to this shell (B:). It is forwarded to",
-            self.signal_secs
-        ));
-        line(
-            "# `scope evolve`, which checkpoints and exits 75; the task then requeues itself and the",
-        );
-        line("# next attempt continues from the checkpoint (`--resume`). SIGTERM/SIGINT (scancel)");
-        line("# also checkpoint but do not requeue.");
-        line(&format!("#SBATCH --job-name={}", self.job_name));
-        line(&format!("#SBATCH --array={}", self.array_spec(array)));
-        line(&format!("#SBATCH --time={}", self.time_limit));
-        line(&format!("#SBATCH --cpus-per-task={}", self.cpus_per_task));
-        line("#SBATCH --ntasks=1");
-        if let Some(p) = &self.partition {
-            line(&format!("#SBATCH --partition={p}"));
-        }
-        line(&format!("#SBATCH --signal=B:USR1@{}", self.signal_secs));
-        line("#SBATCH --requeue");
-        line("#SBATCH --open-mode=append");
-        line(&format!("#SBATCH --chdir={out}"));
-        line(&format!("#SBATCH --output={out}/{LOG_DIR}/slurm-%A_%a.out"));
-        line("");
-        // Traps first: a warning that arrives before the child exists is remembered and
-        // forwarded as soon as it does.
-        line("scope_stop=''     # the signal this shell was sent (USR1, TERM or INT), if any");
-        line("scope_pending=''  # set by a trap; tells the wait loop to wait again");
-        line("scope_child=''");
-        line("scope_forward() {");
-        line("  scope_stop=$1");
-        line("  scope_pending=1");
-        line("  if [ -n \"$scope_child\" ]; then kill -s \"$1\" \"$scope_child\" 2>/dev/null; fi");
-        line("}");
-        line("trap 'scope_forward USR1' USR1");
-        line("trap 'scope_forward TERM' TERM");
-        line("trap 'scope_forward INT' INT");
-        line("");
-        line(&format!(
-            "SCOPE_BIN={}",
-            sh_quote(&self.scope_bin.to_string_lossy())
-        ));
-        line(&format!("OUT={}", sh_quote(&out)));
+            )
+        } else {
+            String::new()
+        };
+        let task_lines: String = self
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(k, a)| {
+                format!(
+                    "#   tasks {}-{}: {} runs 0-{}, seeds {}-{}\n",
+                    k * n,
+                    k * n + n - 1,
+                    a.name,
+                    n - 1,
+                    compare::run_seed(self.seed_base, 0),
+                    compare::run_seed(self.seed_base, n - 1)
+                )
+            })
+            .collect();
+        let partition = self
+            .partition
+            .as_ref()
+            .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"));
         let arms: Vec<&str> = self.arms.iter().map(|a| a.name.as_str()).collect();
-        line(&format!("ARMS=({})", arms.join(" ")));
         // 1: the compare case (DIR/config.toml and --method <arm>); 0: DIR/<arm>/arm.toml.
         let margs: Vec<&str> = self
             .arms
             .iter()
             .map(|a| if a.method_arg { "1" } else { "0" })
             .collect();
-        line(&format!("METHOD_ARG=({})", margs.join(" ")));
-        line(&format!("RUNS={n}"));
-        line(&format!("OFFSET={offset}"));
-        line(&format!("ARRAY_TASKS={len}"));
         let seeds: Vec<String> = (0..n)
             .map(|i| compare::run_seed(self.seed_base, i).to_string())
             .collect();
-        line(&format!("SEEDS=({})", seeds.join(" ")));
-        line("");
-        line("index=${SLURM_ARRAY_TASK_ID:-}");
-        line(
-            "case \"$index\" in ''|*[!0-9]*) echo \"scope.sbatch: not an array task (SLURM_ARRAY_TASK_ID='$index'); submit with sbatch\" >&2; exit 2;; esac",
-        );
-        // An index past this array's own tasks belongs to another array (or none): refused, so
-        // that `sbatch --array=...` on the wrong script cannot run another array's task.
-        line("if [ \"$index\" -ge \"$ARRAY_TASKS\" ]; then");
-        line(
-            "  echo \"scope.sbatch: array index $index out of range 0-$(( ARRAY_TASKS - 1 )) of this script (tasks $OFFSET-$(( OFFSET + ARRAY_TASKS - 1 )))\" >&2; exit 2",
-        );
-        line("fi");
-        line("task=$(( OFFSET + index ))");
-        line("if [ \"$task\" -ge $(( ${#ARMS[@]} * RUNS )) ]; then");
-        line(
-            "  echo \"scope.sbatch: task $task out of range 0-$(( ${#ARMS[@]} * RUNS - 1 ))\" >&2; exit 2",
-        );
-        line("fi");
-        line("arm_k=$(( task / RUNS ))");
-        line("method=${ARMS[$arm_k]}");
-        line("run=$(( task % RUNS ))");
-        line("seed=${SEEDS[$run]}");
-        line("dir=\"$OUT/$method/run-$run\"");
-        line(&format!(
-            "if [ \"${{METHOD_ARG[$arm_k]}}\" = 1 ]; then CONFIG=\"$OUT\"/{CONFIG_FILE}; MARG=(--method \"$method\"); else CONFIG=\"$OUT/$method/arm.toml\"; MARG=(); fi"
-        ));
-        line("task_job=\"${SLURM_ARRAY_JOB_ID:-${SLURM_JOB_ID:-}}_${index}\"");
-        line(&format!("mkdir -p \"$dir\" \"$OUT/{LOG_DIR}\" || exit 1"));
-        line(&format!(
-            "exec >>\"$OUT/{LOG_DIR}/$method-run-$run.log\" 2>&1"
-        ));
-        line("say() { echo \"scope.sbatch: $(date -u +%Y-%m-%dT%H:%M:%SZ) $*\"; }");
-        line("# Rayon would otherwise use every core of the node, not the task's allocation.");
-        line(&format!(
-            "export RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-{}}}",
-            self.cpus_per_task
-        ));
-        line("checkpoint=no; [ -f \"$dir/checkpoint.json\" ] && checkpoint=yes");
-        line(
-            "say \"start task=$task arm=$method run=$run seed=$seed job=$task_job job_id=${SLURM_JOB_ID:-} restart_count=${SLURM_RESTART_COUNT:-0} host=$(hostname) checkpoint=$checkpoint\"",
-        );
-        line("");
-        line(
-            "# --resume continues from the checkpoint if there is one, starts the run otherwise and",
-        );
-        line("# leaves a finished run as it is.");
-        line(
-            "\"$SCOPE_BIN\" evolve --config \"$CONFIG\" \"${MARG[@]}\" --seed \"$seed\" --out \"$dir\" --resume &",
-        );
-        line("scope_child=$!");
-        line(
-            "if [ -n \"$scope_stop\" ]; then kill -s \"$scope_stop\" \"$scope_child\" 2>/dev/null; fi",
-        );
-        line(
-            "# `wait` returns early (>128) when a trapped signal arrives; wait again for the real status.",
-        );
-        line("wait \"$scope_child\"; rc=$?");
-        line("while [ -n \"$scope_pending\" ] && [ \"$rc\" -gt 128 ]; do");
-        line("  scope_pending=''");
-        line("  wait \"$scope_child\"; r=$?");
-        line("  [ \"$r\" -eq 127 ] && break  # already collected: rc stands");
-        line("  rc=$r");
-        line("done");
-        line("");
-        line("requeue() {");
-        line("  say \"$1; requeueing $task_job (restart_count=${SLURM_RESTART_COUNT:-0})\"");
-        line("  if scontrol requeue \"$task_job\"; then exit 0; fi");
-        line(
-            "  say \"scontrol requeue $task_job failed; the checkpoint is kept, resubmit to continue\"",
-        );
-        line("  exit 75");
-        line("}");
-        line("case \"$rc\" in");
-        line("  0) say \"finished\"; exit 0 ;;");
-        line("  75)");
-        line(
-            "    if [ \"$scope_stop\" = USR1 ]; then requeue \"checkpointed (exit 75) on the time-limit warning\"; fi",
-        );
-        line("    say \"checkpointed (exit 75) on SIG${scope_stop:-?}; not requeued\"; exit 75 ;;");
-        line("  *)");
-        line(
-            "    # Killed by the forwarded USR1 before it could install its handler: nothing is lost",
-        );
-        line("    # either, the next attempt resumes from the last checkpoint.");
-        line(
-            "    if [ \"$scope_stop\" = USR1 ] && [ \"$rc\" -eq 138 ]; then requeue \"stopped by SIGUSR1 (exit 138)\"; fi",
-        );
-        line("    say \"failed (exit $rc)\"; exit \"$rc\" ;;");
-        line("esac");
-        s
+        let (runs, offset, len) = (n.to_string(), offset.to_string(), len.to_string());
+        let (signal, cpus) = (self.signal_secs.to_string(), self.cpus_per_task.to_string());
+        crate::template::fill(
+            SBATCH_TEMPLATE,
+            &[
+                ("__VERSION__", env!("CARGO_PKG_VERSION")),
+                ("__SBATCH_NAME__", &self.sbatch_name(array)),
+                ("__ARRAY_NOTE__", &array_note),
+                ("__TASK_LINES__", &task_lines),
+                ("__SIGNAL_SECS__", &signal),
+                ("__JOB_NAME__", &self.job_name),
+                ("__ARRAY_SPEC__", &self.array_spec(array)),
+                ("__TIME_LIMIT__", &self.time_limit.to_string()),
+                ("__CPUS__", &cpus),
+                ("__PARTITION__", &partition),
+                ("__LOG_DIR__", LOG_DIR),
+                (
+                    "__SCOPE_BIN_Q__",
+                    &sh_quote(&self.scope_bin.to_string_lossy()),
+                ),
+                ("__OUT_Q__", &sh_quote(&out)),
+                ("__OUT__", &out),
+                ("__ARMS__", &arms.join(" ")),
+                ("__METHOD_ARG__", &margs.join(" ")),
+                ("__RUNS__", &runs),
+                ("__OFFSET__", &offset),
+                ("__ARRAY_TASKS__", &len),
+                ("__SEEDS__", &seeds.join(" ")),
+                ("__CONFIG_FILE__", CONFIG_FILE),
+            ],
+        )
     }
 
     /// Why the spec at `path` is not this job's experiment; `None` if there is none or it is
