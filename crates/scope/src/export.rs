@@ -39,6 +39,7 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use serde::Deserialize;
 
+use crate::evolve::files;
 use crate::io::write_atomic;
 
 /// Output format of [`export`].
@@ -379,12 +380,12 @@ fn run_seed(dir: &Path) -> Option<u64> {
     struct Summary {
         seed: Option<u64>,
     }
-    let from_summary = fs::read_to_string(dir.join("summary.json"))
+    let from_summary = fs::read_to_string(dir.join(files::SUMMARY))
         .ok()
         .and_then(|t| serde_json::from_str::<Summary>(&t).ok())
         .and_then(|s| s.seed);
     from_summary.or_else(|| {
-        let text = fs::read_to_string(dir.join("config.toml")).ok()?;
+        let text = fs::read_to_string(dir.join(files::CONFIG)).ok()?;
         let v: toml::Table = text.parse().ok()?;
         u64::try_from(v.get("run")?.get("seed")?.as_integer()?).ok()
     })
@@ -403,7 +404,7 @@ fn scan_run(
     rd: &RunDir,
     notes: &mut Vec<String>,
 ) -> Result<(Scanned, Vec<(String, Kind)>), String> {
-    let path = rd.path.join("evaluations.csv");
+    let path = rd.path.join(files::EVALUATIONS);
     let mut text = match fs::read(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {

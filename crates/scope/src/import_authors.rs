@@ -33,6 +33,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::evolve::files;
 use crate::io::write_atomic;
 
 /// The header of the authors' run logs.
@@ -468,7 +469,7 @@ fn write_run(
         let path = path.display().to_string();
         move |source| ImportError::Io { path, source }
     };
-    let csv_path = dir.join("evaluations.csv");
+    let csv_path = dir.join(files::EVALUATIONS);
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| ImportError::Io {
         path: csv_path.display().to_string(),
@@ -504,7 +505,7 @@ fn write_run(
     if let Some(g) = opts.genes {
         summary["genome_len"] = g.into();
     }
-    let path = dir.join("summary.json");
+    let path = dir.join(files::SUMMARY);
     write_atomic(&path, &json_bytes(&summary)).map_err(io(&path))?;
     Ok(())
 }

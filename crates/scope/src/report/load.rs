@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::ReportError;
+use crate::evolve::files;
 
 /// The fields of `summary.json` the report uses. Unknown fields are ignored (the file belongs
 /// to `scope evolve` and may grow); missing ones are `None`.
@@ -226,7 +227,7 @@ fn unfinished_reason(dir: &Path) -> String {
         generations: Option<u64>,
         error: Option<String>,
     }
-    let text = match fs::read_to_string(dir.join("progress.json")) {
+    let text = match fs::read_to_string(dir.join(files::PROGRESS)) {
         Ok(t) => t,
         Err(_) => return "not started or no summary.json / progress.json yet".into(),
     };
@@ -248,7 +249,7 @@ fn unfinished_reason(dir: &Path) -> String {
 /// best fitness come from `evaluations.csv`; `summary.json` must say `finished: true` (its
 /// `genome_len` is optional). Disagreements between the two files come back as warnings.
 pub fn load_run(dir: &Path, index: u64) -> Result<(RunData, Vec<String>), String> {
-    let summary_path = dir.join("summary.json");
+    let summary_path = dir.join(files::SUMMARY);
     let text = match fs::read_to_string(&summary_path) {
         Ok(t) => t,
         Err(_) => return Err(unfinished_reason(dir)),
@@ -261,7 +262,7 @@ pub fn load_run(dir: &Path, index: u64) -> Result<(RunData, Vec<String>), String
             None => "not finished (summary.json: finished is not true)".into(),
         });
     }
-    let (curve, best, evaluations, counts) = read_curve_counts(&dir.join("evaluations.csv"))?;
+    let (curve, best, evaluations, counts) = read_curve_counts(&dir.join(files::EVALUATIONS))?;
     let evals_at: Vec<u64> = counts
         .iter()
         .scan(0u64, |acc, &c| {
