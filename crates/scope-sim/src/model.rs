@@ -391,6 +391,60 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
     }
     let root = jntadr as usize;
     // Legs: the geoms named <LEG>_foot, in model order.
+    let (legs, foot_geom) = find_feet(m)?;
+    // Joints of each leg: the hinges from the torso to its foot, named <LEG>_<role>.
+    let (roles, joint_id) = leg_joints(m, torso, &legs, &foot_geom)?;
+    let motors = joint_id.len();
+    let (actuator_id, actuators, position_servo) = joint_actuators(m, &joint_id)?;
+    if f.nkey < 1 {
+        return Err("no keyframe (the first keyframe is the initial pose)".into());
+    }
+    let key = &m.key_qpos()[..f.nq as usize];
+    if !key.iter().all(|v| v.is_finite()) {
+        return Err("the first keyframe has non-finite values".into());
+    }
+    let qpos_adr: Vec<usize> = joint_id
+        .iter()
+        .map(|&j| m.jnt_qposadr()[j] as usize)
+        .collect();
+    let gaits = gaits(m, motors)?;
+    let torso_half_size = (0..f.ngeom as usize)
+        .find(|&g| m.geom_bodyid()[g] as usize == torso && m.geom_type()[g] == mjtGeom::mjGEOM_BOX)
+        .map(|g| m.geom_size()[g]);
+    Ok(Layout {
+        robot: RobotLayout {
+            model: model_name,
+            foot_radius_m: m.geom_size()[foot_geom[0]][0],
+            legs,
+            roles,
+            actuators,
+            limits_rad: Vec::new(),
+            gaits,
+            torso_half_size,
+            reset_when_tipped: numerics(m, "reset")
+                .iter()
+                .any(|(n, d)| n == "when_tipped" && d.first().is_some_and(|v| *v != 0.0)),
+        },
+        key_angles: qpos_adr.iter().map(|&a| key[a]).collect(),
+        dof_adr: joint_id
+            .iter()
+            .map(|&j| m.jnt_dofadr()[j] as usize)
+            .collect(),
+        qpos_adr,
+        joint_id,
+        actuator_id,
+        foot_geom,
+        root_qpos: m.jnt_qposadr()[root] as usize,
+        root_dof: m.jnt_dofadr()[root] as usize,
+        position_servo,
+        kv: vec![0.0; motors],
+        torque_max: vec![f64::INFINITY; motors],
+    })
+}
+
+/// The legs (the geoms named `<LEG>_foot`, in model order) and their foot geoms.
+fn find_feet(m: &MjModel) -> Result<(Vec<String>, Vec<usize>), String> {
+    let f = m.ffi();
     let mut legs = Vec::new();
     let mut foot_geom = Vec::new();
     for g in 0..f.ngeom as usize {
@@ -406,10 +460,20 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
     if legs.is_empty() {
         return Err("no geom named <LEG>_foot (each leg needs a foot geom, e.g. RP_foot)".into());
     }
-    // Joints of each leg: the hinges from the torso to its foot, named <LEG>_<role>.
+    Ok((legs, foot_geom))
+}
+
+/// The joint roles (the same for every leg) and every leg's joints, leg by leg, root to tip:
+/// the hinges from the torso to the leg's foot, each named `<LEG>_<role>`.
+fn leg_joints(
+    m: &MjModel,
+    torso: usize,
+    legs: &[String],
+    foot_geom: &[usize],
+) -> Result<(Vec<String>, Vec<usize>), String> {
     let mut roles: Option<Vec<String>> = None;
     let mut joint_id = Vec::new();
-    for (leg, &g) in legs.iter().zip(&foot_geom) {
+    for (leg, &g) in legs.iter().zip(foot_geom) {
         let body = m.geom_bodyid()[g] as usize;
         let chain = chain_joints(m, torso, body).map_err(|e| format!("foot {leg}_foot {e}"))?;
         let mut leg_roles = Vec::new();
@@ -448,7 +512,16 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         }
         joint_id.extend(chain);
     }
-    let roles = roles.unwrap_or_default();
+    Ok((roles.unwrap_or_default(), joint_id))
+}
+
+/// The actuator of each joint (exactly one each, all position or all velocity servos): their
+/// ids, names, and whether they are position servos.
+fn joint_actuators(
+    m: &MjModel,
+    joint_id: &[usize],
+) -> Result<(Vec<usize>, Vec<String>, bool), String> {
+    let f = m.ffi();
     let motors = joint_id.len();
     let mut actuator_id = Vec::with_capacity(motors);
     let mut actuators = Vec::with_capacity(motors);
@@ -492,17 +565,11 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
                 .map_or(format!("actuator{a}"), str::to_string),
         );
     }
-    if f.nkey < 1 {
-        return Err("no keyframe (the first keyframe is the initial pose)".into());
-    }
-    let key = &m.key_qpos()[..f.nq as usize];
-    if !key.iter().all(|v| v.is_finite()) {
-        return Err("the first keyframe has non-finite values".into());
-    }
-    let qpos_adr: Vec<usize> = joint_id
-        .iter()
-        .map(|&j| m.jnt_qposadr()[j] as usize)
-        .collect();
+    Ok((actuator_id, actuators, position_servo))
+}
+
+/// The model's reference gaits (`scope_gait_<name>` numerics), each of 3 numbers per motor.
+fn gaits(m: &MjModel, motors: usize) -> Result<Vec<(String, Vec<f64>)>, String> {
     let gait_params = 3 * motors;
     let mut gaits = Vec::new();
     for (name, p) in numerics(m, "gait") {
@@ -514,38 +581,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         }
         gaits.push((name, p));
     }
-    let torso_half_size = (0..f.ngeom as usize)
-        .find(|&g| m.geom_bodyid()[g] as usize == torso && m.geom_type()[g] == mjtGeom::mjGEOM_BOX)
-        .map(|g| m.geom_size()[g]);
-    Ok(Layout {
-        robot: RobotLayout {
-            model: model_name,
-            foot_radius_m: m.geom_size()[foot_geom[0]][0],
-            legs,
-            roles,
-            actuators,
-            limits_rad: Vec::new(),
-            gaits,
-            torso_half_size,
-            reset_when_tipped: numerics(m, "reset")
-                .iter()
-                .any(|(n, d)| n == "when_tipped" && d.first().is_some_and(|v| *v != 0.0)),
-        },
-        key_angles: qpos_adr.iter().map(|&a| key[a]).collect(),
-        dof_adr: joint_id
-            .iter()
-            .map(|&j| m.jnt_dofadr()[j] as usize)
-            .collect(),
-        qpos_adr,
-        joint_id,
-        actuator_id,
-        foot_geom,
-        root_qpos: m.jnt_qposadr()[root] as usize,
-        root_dof: m.jnt_dofadr()[root] as usize,
-        position_servo,
-        kv: vec![0.0; motors],
-        torque_max: vec![f64::INFINITY; motors],
-    })
+    Ok(gaits)
 }
 
 /// Writes the rough terrain's heights into the compiled model's heightfield `scope_terrain`

@@ -39,8 +39,6 @@
 //! them.
 
 use std::collections::BTreeMap;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use scope_evo::SteadyStateGa;
 use scope_sim::{ConstantGait, Controller, SimConfig, SimSnapshot, Simulator, TrialMode};
@@ -518,34 +516,28 @@ fn standing_height(sim_cfg: &SimConfig) -> Result<f64, CheckError> {
     Ok(sum / steps_1s as f64)
 }
 
-/// Measures the suite for the physics of `cfg` (its `[sim]` table), `jobs` parts at a time.
-///
-/// Without `starts`, the random genomes run as the GA's generation 0 runs them (each trial
-/// starts where the last one left the robot), and the start state of every trial of the main
-/// population (seed `opts.seed`) is returned; with `starts` (another measurement's), each of
-/// those trials starts from that state instead, so the two measurements are paired.
-pub fn measure(
-    cfg: &Config,
-    opts: &CheckOptions,
-    starts: Option<&BTreeMap<&'static str, Starts>>,
-) -> Result<(Measurement, BTreeMap<&'static str, Starts>), CheckError> {
-    cfg.sim.validate().map_err(sim_err)?;
-    // Fail early, on one line, if the model cannot load at all.
-    Simulator::new(&cfg.sim).map_err(sim_err)?;
-    enum Task {
-        Gait,
-        Stand,
-        StandGait,
-        Population(Method, u64),
-        Genome(usize),
-    }
+/// One part of the suite.
+enum Task {
+    Gait,
+    Stand,
+    StandGait,
+    Population(Method, u64),
+    Genome(usize),
+}
+
+/// The calibration's selection seeds: `seed + 1 ..= seed + calibration_seeds`.
+fn selection_seeds(opts: &CheckOptions) -> Vec<u64> {
+    (1..=opts.calibration_seeds as u64)
+        .map(|k| opts.seed.wrapping_add(k))
+        .collect()
+}
+
+/// The parts of a check of `opts`, in the order their results are reported.
+fn tasks_of(opts: &CheckOptions, selection: &[u64]) -> Result<Vec<Task>, CheckError> {
     let mut tasks = vec![Task::Gait, Task::Stand, Task::StandGait];
     for m in [Method::Scope, Method::Raw] {
         tasks.push(Task::Population(m, opts.seed));
     }
-    let selection: Vec<u64> = (1..=opts.calibration_seeds as u64)
-        .map(|k| opts.seed.wrapping_add(k))
-        .collect();
     if opts.calibration {
         if let Some(s) = opts
             .held_out_seeds
@@ -565,78 +557,88 @@ pub fn measure(
         }
     }
     tasks.extend((0..opts.genomes.len()).map(Task::Genome));
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Result<PartResult, CheckError>)>> = Mutex::new(Vec::new());
-    let run_task = |t: &Task| -> Result<PartResult, CheckError> {
-        let c0 = thread_cpu_s();
-        let (part, trials) = match t {
-            Task::Gait => match reference_gait(&cfg.sim) {
-                Some((name, mut g)) => (Part::Gait(reset_trials(&cfg.sim, &name, &mut g, 3)?), 3),
-                None => (Part::Stand(f64::NAN), 0),
-            },
-            Task::Stand => (Part::Stand(standing_height(&cfg.sim)?), 0),
-            Task::StandGait => {
-                let (h, feet) = stand_gait(&cfg.sim)?;
-                (Part::StandGait(h, feet), 1)
-            }
-            Task::Population(m, s) => {
-                let size = if *s == opts.seed {
-                    opts.genomes_per_method
-                } else {
-                    100
-                };
-                let paired = starts
-                    .filter(|_| *s == opts.seed)
-                    .and_then(|st| st.get(m.name()));
-                let (p, rec) = population(cfg, *m, *s, size, paired)?;
-                let n = p.len();
-                (Part::Population(*m, *s, p, rec), n)
-            }
-            Task::Genome(k) => {
-                let (name, g) = &opts.genomes[*k];
-                let mut gcfg = g.config.clone();
-                gcfg.sim = cfg.sim.clone();
-                let genome = BestGenome {
-                    config: gcfg,
-                    ..g.clone()
-                };
-                let mut policy = genome
-                    .policy()
-                    .map_err(|e| CheckError::Genome(format!("{name}: {e}")))?;
-                // A genome evolved for another robot cannot drive this one.
-                (
-                    Part::Genome(*k, reset_trials(&cfg.sim, name, &mut policy, 3)?),
-                    3,
-                )
-            }
-        };
-        let cpu_s = if matches!(t, Task::Stand) {
-            0.0
-        } else {
-            thread_cpu_s() - c0
-        };
-        Ok(PartResult {
-            part,
-            trials,
-            cpu_s,
-        })
-    };
-    std::thread::scope(|sc| {
-        for _ in 0..opts.jobs.max(1).min(tasks.len()) {
-            sc.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(t) = tasks.get(i) else { break };
-                    let r = run_task(t);
-                    if let Ok(mut v) = results.lock() {
-                        v.push((i, r));
-                    }
-                }
-            });
+    Ok(tasks)
+}
+
+/// Runs one part on its own simulators, timing its CPU.
+fn run_part(
+    cfg: &Config,
+    opts: &CheckOptions,
+    starts: Option<&BTreeMap<&'static str, Starts>>,
+    t: &Task,
+) -> Result<PartResult, CheckError> {
+    let c0 = thread_cpu_s();
+    let (part, trials) = match t {
+        Task::Gait => match reference_gait(&cfg.sim) {
+            Some((name, mut g)) => (Part::Gait(reset_trials(&cfg.sim, &name, &mut g, 3)?), 3),
+            None => (Part::Stand(f64::NAN), 0),
+        },
+        Task::Stand => (Part::Stand(standing_height(&cfg.sim)?), 0),
+        Task::StandGait => {
+            let (h, feet) = stand_gait(&cfg.sim)?;
+            (Part::StandGait(h, feet), 1)
         }
-    });
-    let mut results = results.into_inner().unwrap_or_default();
-    results.sort_by_key(|(i, _)| *i);
+        Task::Population(m, s) => {
+            let size = if *s == opts.seed {
+                opts.genomes_per_method
+            } else {
+                100
+            };
+            let paired = starts
+                .filter(|_| *s == opts.seed)
+                .and_then(|st| st.get(m.name()));
+            let (p, rec) = population(cfg, *m, *s, size, paired)?;
+            let n = p.len();
+            (Part::Population(*m, *s, p, rec), n)
+        }
+        Task::Genome(k) => {
+            let (name, g) = &opts.genomes[*k];
+            let mut gcfg = g.config.clone();
+            gcfg.sim = cfg.sim.clone();
+            let genome = BestGenome {
+                config: gcfg,
+                ..g.clone()
+            };
+            let mut policy = genome
+                .policy()
+                .map_err(|e| CheckError::Genome(format!("{name}: {e}")))?;
+            // A genome evolved for another robot cannot drive this one.
+            (
+                Part::Genome(*k, reset_trials(&cfg.sim, name, &mut policy, 3)?),
+                3,
+            )
+        }
+    };
+    let cpu_s = if matches!(t, Task::Stand) {
+        0.0
+    } else {
+        thread_cpu_s() - c0
+    };
+    Ok(PartResult {
+        part,
+        trials,
+        cpu_s,
+    })
+}
+
+/// Measures the suite for the physics of `cfg` (its `[sim]` table), `jobs` parts at a time.
+///
+/// Without `starts`, the random genomes run as the GA's generation 0 runs them (each trial
+/// starts where the last one left the robot), and the start state of every trial of the main
+/// population (seed `opts.seed`) is returned; with `starts` (another measurement's), each of
+/// those trials starts from that state instead, so the two measurements are paired.
+pub fn measure(
+    cfg: &Config,
+    opts: &CheckOptions,
+    starts: Option<&BTreeMap<&'static str, Starts>>,
+) -> Result<(Measurement, BTreeMap<&'static str, Starts>), CheckError> {
+    cfg.sim.validate().map_err(sim_err)?;
+    // Fail early, on one line, if the model cannot load at all.
+    Simulator::new(&cfg.sim).map_err(sim_err)?;
+    let selection = selection_seeds(opts);
+    let tasks = tasks_of(opts, &selection)?;
+    // Every part on its own simulator: the results do not depend on `jobs`.
+    let results = scope_run::pool::map(opts.jobs, &tasks, |_, t| run_part(cfg, opts, starts, t));
     let mut gait = None;
     let mut stand = f64::NAN;
     let mut stand_gait_h = (f64::NAN, [0, 0]);
@@ -646,7 +648,7 @@ pub fn measure(
     let mut genomes = vec![None; opts.genomes.len()];
     let mut recorded = BTreeMap::new();
     let (mut trials, mut cpu_s) = (0, 0.0);
-    for (_, r) in results {
+    for r in results {
         let r = r?;
         trials += r.trials;
         cpu_s += r.cpu_s;

@@ -462,67 +462,105 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
         .into());
     }
     let mut warnings = tree.warnings.clone();
-    let mut methods = Vec::new();
-    for m in &tree.methods {
-        let final_values: Vec<f64> = m.runs.iter().map(|r| r.final_mean).collect();
-        let best_values: Vec<f64> = m.runs.iter().map(|r| r.best_so_far).collect();
-        let generations = distinct(m.runs.iter().map(|r| r.curve.len() - 1));
-        if generations.len() > 1 {
-            warnings.push(format!(
-                "{}: runs have different lengths ({generations:?} generations); the mean curve \
-                 stops at the shortest, final values are each run's own last generation",
-                m.name
-            ));
-        }
-        let best_run = m
-            .runs
-            .iter()
-            .max_by(|a, b| a.best_so_far.total_cmp(&b.best_so_far))
-            .map(|r| {
-                let replay = arm_folder(r).join(REPLAY_FILE);
-                BestRun {
-                    index: r.index,
-                    best_so_far: r.best_so_far,
-                    genome: link(&r.path.join(crate::evolve::files::BEST), out_dir),
-                    replay: replay.is_file().then(|| link(&replay, out_dir)),
-                    replay_command: format!(
-                        "scope replay --genome {} --out {}",
-                        r.path.join(crate::evolve::files::BEST).display(),
-                        replay.display()
-                    ),
-                }
-            });
-        let walls: Vec<f64> = m.runs.iter().filter_map(|r| r.wall_s).collect();
-        methods.push(MethodReport {
-            name: m.name.clone(),
-            runs: m.runs.len(),
-            skipped: tree.skipped.iter().filter(|s| s.method == m.name).count(),
-            run_indices: m.runs.iter().map(|r| r.index).collect(),
-            seeds: m.runs.iter().map(|r| r.seed).collect(),
-            genome_len: distinct(m.runs.iter().filter_map(|r| r.genome_len)),
-            active_genes: distinct(m.runs.iter().filter_map(|r| r.active_genes)),
-            curve_evals: mean_curve(&m.runs).and_then(|c| {
-                m.runs
-                    .first()
-                    .map(|r| r.evals_at.iter().take(c.mean.len()).copied().collect())
-            }),
-            generations,
-            final_generation: stats::describe(&final_values).ok(),
-            best_so_far: stats::describe(&best_values).ok(),
-            final_values,
-            best_values,
-            curve: mean_curve(&m.runs),
-            best_run,
-            wall_s_mean: stats::mean(&walls).ok(),
-        });
+    let methods = tree
+        .methods
+        .iter()
+        .map(|m| method_report(tree, m, out_dir, &mut warnings))
+        .collect::<Vec<_>>();
+    let comparisons = comparisons(tree, &methods, opts)?;
+    let control = multi::control_of(tree, opts, &methods);
+    let vs_control = match &control {
+        Some(c) => multi::against_control(tree, &methods, c, opts)?,
+        None => Vec::new(),
+    };
+    Ok(Report {
+        version: env!("CARGO_PKG_VERSION"),
+        dir: tree.dir.display().to_string(),
+        options: opts.clone(),
+        methods,
+        comparisons,
+        skipped: tree.skipped.clone(),
+        warnings,
+        paper: PAPER,
+        control,
+        vs_control,
+    })
+}
+
+/// One method's numbers: per-run values, their summaries, the mean curve and the best run.
+fn method_report(
+    tree: &RunTree,
+    m: &MethodRuns,
+    out_dir: &Path,
+    warnings: &mut Vec<String>,
+) -> MethodReport {
+    let final_values: Vec<f64> = m.runs.iter().map(|r| r.final_mean).collect();
+    let best_values: Vec<f64> = m.runs.iter().map(|r| r.best_so_far).collect();
+    let generations = distinct(m.runs.iter().map(|r| r.curve.len() - 1));
+    if generations.len() > 1 {
+        warnings.push(format!(
+            "{}: runs have different lengths ({generations:?} generations); the mean curve \
+             stops at the shortest, final values are each run's own last generation",
+            m.name
+        ));
     }
+    let best_run = m
+        .runs
+        .iter()
+        .max_by(|a, b| a.best_so_far.total_cmp(&b.best_so_far))
+        .map(|r| {
+            let replay = arm_folder(r).join(REPLAY_FILE);
+            BestRun {
+                index: r.index,
+                best_so_far: r.best_so_far,
+                genome: link(&r.path.join(crate::evolve::files::BEST), out_dir),
+                replay: replay.is_file().then(|| link(&replay, out_dir)),
+                replay_command: format!(
+                    "scope replay --genome {} --out {}",
+                    r.path.join(crate::evolve::files::BEST).display(),
+                    replay.display()
+                ),
+            }
+        });
+    let walls: Vec<f64> = m.runs.iter().filter_map(|r| r.wall_s).collect();
+    MethodReport {
+        name: m.name.clone(),
+        runs: m.runs.len(),
+        skipped: tree.skipped.iter().filter(|s| s.method == m.name).count(),
+        run_indices: m.runs.iter().map(|r| r.index).collect(),
+        seeds: m.runs.iter().map(|r| r.seed).collect(),
+        genome_len: distinct(m.runs.iter().filter_map(|r| r.genome_len)),
+        active_genes: distinct(m.runs.iter().filter_map(|r| r.active_genes)),
+        curve_evals: mean_curve(&m.runs).and_then(|c| {
+            m.runs
+                .first()
+                .map(|r| r.evals_at.iter().take(c.mean.len()).copied().collect())
+        }),
+        generations,
+        final_generation: stats::describe(&final_values).ok(),
+        best_so_far: stats::describe(&best_values).ok(),
+        final_values,
+        best_values,
+        curve: mean_curve(&m.runs),
+        best_run,
+        wall_s_mean: stats::mean(&walls).ok(),
+    }
+}
+
+/// The pairwise comparisons: each arm against the control (ordered so that the one-sided
+/// "first > second" is the experiment's stated direction), or every pair without a control.
+fn comparisons(
+    tree: &RunTree,
+    methods: &[MethodReport],
+    opts: &ReportOptions,
+) -> Result<Vec<Comparison>, ReportError> {
     let with_runs: Vec<&str> = methods
         .iter()
         .filter(|m| m.runs > 0)
         .map(|m| m.name.as_str())
         .collect();
     let mut comparisons = Vec::new();
-    let pairs = match multi::control_of(tree, opts, &methods) {
+    let pairs = match multi::control_of(tree, opts, methods) {
         // Each pair is ordered so that its one-sided "first > second" is the experiment's
         // stated direction: an arm predicted below the control is tested as control > arm.
         Some(c) if with_runs.contains(&c.as_str()) => with_runs
@@ -579,23 +617,7 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
             b,
         });
     }
-    let control = multi::control_of(tree, opts, &methods);
-    let vs_control = match &control {
-        Some(c) => multi::against_control(tree, &methods, c, opts)?,
-        None => Vec::new(),
-    };
-    Ok(Report {
-        version: env!("CARGO_PKG_VERSION"),
-        dir: tree.dir.display().to_string(),
-        options: opts.clone(),
-        methods,
-        comparisons,
-        skipped: tree.skipped.clone(),
-        warnings,
-        paper: PAPER,
-        control,
-        vs_control,
-    })
+    Ok(comparisons)
 }
 
 /// The plot's series (methods with a curve, in report order) and reference curves.
