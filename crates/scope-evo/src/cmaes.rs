@@ -7,10 +7,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::es::{
-    Pending, check_finite, check_fitness, check_genome_len, chi_n, derives_from, generation_of,
-    rank_best_first, stream,
+    self, Book, EsStrategy, Pending, check_finite, check_genome_len, chi_n, derives_from,
+    generation_of, rank_best_first, stream,
 };
-use crate::{Batch, EsConfig, EvoError, Optimizer};
+use crate::{EsConfig, EvoError};
 
 /// ChaCha stream of the sampling draws (the strategy's only randomness).
 const STREAM_SAMPLE: u64 = 1;
@@ -177,7 +177,7 @@ impl CmaParams {
 /// of (`genome_len`, λ) and are recomputed on deserialisation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct State {
+pub(crate) struct State {
     config: EsConfig,
     genome_len: usize,
     seed: u64,
@@ -564,74 +564,47 @@ fn decompose(cov: &mut [f64], n: usize) -> Result<(Vec<f64>, Vec<f64>), String> 
     Ok((basis, axes))
 }
 
-impl Optimizer for Cmaes {
-    fn ask(&mut self) -> Result<Batch, EvoError> {
-        let s = &mut self.state;
-        if s.pending.is_none() {
-            let lambda = self.params.lambda;
-            s.pending = Some(Pending::draw(
-                &mut s.rng_sample,
-                s.iterations,
-                lambda,
-                s.genome_len,
-            ));
+impl EsStrategy for Cmaes {
+    type State = State;
+    const NAME: &'static str = "cmaes";
+
+    fn state(&self) -> &State {
+        &self.state
+    }
+
+    fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
+    fn book(s: &mut State) -> Book<'_> {
+        Book {
+            iterations: s.iterations,
+            genome_len: s.genome_len,
+            pending: &mut s.pending,
+            rng_sample: &mut s.rng_sample,
         }
-        let p = self.state.pending.as_ref().ok_or(EvoError::NotAsked)?;
+    }
+
+    fn counts(s: &State) -> (u64, usize, Option<&Pending>) {
+        (s.iterations, s.genome_len, s.pending.as_ref())
+    }
+
+    fn lambda(&self) -> usize {
+        self.params.lambda
+    }
+
+    fn genome(&self, z: &[f64]) -> Vec<f64> {
+        let y = self.y_of(z);
         let (m, sigma) = (&self.state.mean, self.state.sigma);
-        let genomes =
-            p.z.iter()
-                .map(|z| {
-                    let y = self.y_of(z);
-                    m.iter().zip(&y).map(|(m, y)| m + sigma * y).collect()
-                })
-                .collect();
-        Ok(Batch {
-            generation: p.generation,
-            genomes,
-        })
+        m.iter().zip(&y).map(|(m, y)| m + sigma * y).collect()
     }
 
-    fn tell(&mut self, fitness: &[f64]) -> Result<(), EvoError> {
-        check_fitness(self.state.pending.as_ref(), fitness)?;
-        let pending = self.state.pending.as_ref().ok_or(EvoError::NotAsked)?;
-        let next = self
-            .updated(pending, fitness)
-            .map_err(EvoError::NumericalBreakdown)?;
-        self.state = next;
-        Ok(())
+    fn updated(&self, pending: &Pending, fitness: &[f64]) -> Result<State, String> {
+        Cmaes::updated(self, pending, fitness)
     }
 
-    fn generation(&self) -> u64 {
-        generation_of(self.state.iterations)
-    }
-
-    fn evaluations(&self) -> u64 {
-        self.state.iterations * self.params.lambda as u64
-    }
-
-    fn is_initialised(&self) -> bool {
-        self.state.iterations > 0
-    }
-
-    fn genome_len(&self) -> usize {
-        self.state.genome_len
-    }
-
-    fn name(&self) -> &'static str {
-        "cmaes"
-    }
-}
-
-impl Serialize for Cmaes {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.state.serialize(serializer)
-    }
-}
-
-impl<'de> Deserialize<'de> for Cmaes {
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let state = State::deserialize(deserializer)?;
-        Cmaes::check(&state).map_err(serde::de::Error::custom)?;
+    fn from_state(state: State) -> Result<Cmaes, EvoError> {
+        Cmaes::check(&state)?;
         let n = state.genome_len;
         Ok(Cmaes {
             params: CmaParams::new(n, state.config.lambda(n)),
@@ -640,10 +613,23 @@ impl<'de> Deserialize<'de> for Cmaes {
     }
 }
 
+impl Serialize for Cmaes {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        es::serialize(self, serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Cmaes {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        es::deserialize(deserializer)
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // hand computations read best with indices
 mod tests {
     use super::*;
+    use crate::Optimizer;
 
     fn close(a: f64, b: f64, what: &str) {
         assert!(

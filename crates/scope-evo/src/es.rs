@@ -236,6 +236,116 @@ pub(crate) fn generation_of(iterations: u64) -> u64 {
     iterations.saturating_sub(1)
 }
 
+/// The bookkeeping fields every ES state holds, lent to the shared core ([`EsStrategy`]).
+pub(crate) struct Book<'a> {
+    /// Batches told.
+    pub iterations: u64,
+    /// Genes per genome.
+    pub genome_len: usize,
+    /// The batch asked for and not yet told.
+    pub pending: &'a mut Option<Pending>,
+    /// The sampling stream.
+    pub rng_sample: &'a mut ChaCha8Rng,
+}
+
+/// One evolution strategy as the shared core sees it: the state's bookkeeping, how a
+/// standard-normal sample becomes a genome, and the update. The core implements
+/// [`Optimizer`](crate::Optimizer) for every strategy (an ask draws the pending batch once
+/// and recomputes its genomes from it; a tell checks the fitness and updates, leaving the
+/// state unchanged on any error) and its checked serde ([`serialize`], [`deserialize`]). A new
+/// strategy is one file implementing this; outside the crate it is its
+/// [`Optimizer`](crate::Optimizer) surface.
+pub(crate) trait EsStrategy: Sized {
+    /// The whole serialisable state.
+    type State: Serialize + for<'de> Deserialize<'de>;
+    /// The config name (`cmaes`, `sep-cmaes`, `snes`).
+    const NAME: &'static str;
+    /// The state.
+    fn state(&self) -> &Self::State;
+    /// The state, mutably.
+    fn state_mut(&mut self) -> &mut Self::State;
+    /// A state's bookkeeping fields.
+    fn book(state: &mut Self::State) -> Book<'_>;
+    /// Batches told, genes per genome and the pending batch of a state.
+    fn counts(state: &Self::State) -> (u64, usize, Option<&Pending>);
+    /// Samples per batch.
+    fn lambda(&self) -> usize;
+    /// The genome of standard-normal sample `z` under the current distribution.
+    fn genome(&self, z: &[f64]) -> Vec<f64>;
+    /// The state after telling `fitness` for `pending` (an error: a numerical breakdown).
+    fn updated(&self, pending: &Pending, fitness: &[f64]) -> Result<Self::State, String>;
+    /// The strategy of a deserialised state, its invariants checked and its parameters
+    /// recomputed.
+    fn from_state(state: Self::State) -> Result<Self, EvoError>;
+}
+
+impl<T: EsStrategy> crate::Optimizer for T {
+    fn ask(&mut self) -> Result<crate::Batch, EvoError> {
+        let lambda = self.lambda();
+        let b = T::book(self.state_mut());
+        if b.pending.is_none() {
+            *b.pending = Some(Pending::draw(
+                b.rng_sample,
+                b.iterations,
+                lambda,
+                b.genome_len,
+            ));
+        }
+        let p = T::counts(self.state()).2.ok_or(EvoError::NotAsked)?;
+        Ok(crate::Batch {
+            generation: p.generation,
+            genomes: p.z.iter().map(|z| self.genome(z)).collect(),
+        })
+    }
+
+    fn tell(&mut self, fitness: &[f64]) -> Result<(), EvoError> {
+        let pending = T::counts(self.state()).2;
+        check_fitness(pending, fitness)?;
+        let pending = pending.ok_or(EvoError::NotAsked)?;
+        let next = self
+            .updated(pending, fitness)
+            .map_err(EvoError::NumericalBreakdown)?;
+        *self.state_mut() = next;
+        Ok(())
+    }
+
+    fn generation(&self) -> u64 {
+        generation_of(T::counts(self.state()).0)
+    }
+
+    fn evaluations(&self) -> u64 {
+        T::counts(self.state()).0 * self.lambda() as u64
+    }
+
+    fn is_initialised(&self) -> bool {
+        T::counts(self.state()).0 > 0
+    }
+
+    fn genome_len(&self) -> usize {
+        T::counts(self.state()).1
+    }
+
+    fn name(&self) -> &'static str {
+        T::NAME
+    }
+}
+
+/// Serialises a strategy as its state (the parameters are recomputed on the way back).
+pub(crate) fn serialize<T: EsStrategy, S: serde::Serializer>(
+    t: &T,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    t.state().serialize(s)
+}
+
+/// Deserialises a strategy from its state, refusing a state whose invariants do not hold.
+pub(crate) fn deserialize<'de, T: EsStrategy, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<T, D::Error> {
+    let state = T::State::deserialize(d)?;
+    T::from_state(state).map_err(serde::de::Error::custom)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,10 +6,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::es::{
-    MAX_ES_GENOME_LEN, Pending, check_finite, check_fitness, check_genome_len, derives_from,
-    generation_of, rank_best_first, stream,
+    self, Book, EsStrategy, MAX_ES_GENOME_LEN, Pending, check_finite, check_genome_len,
+    derives_from, generation_of, rank_best_first, stream,
 };
-use crate::{Batch, CmaParams, EsConfig, EvoError, Optimizer};
+use crate::{CmaParams, EsConfig, EvoError};
 
 /// ChaCha stream of the sampling draws (the strategy's only randomness).
 const STREAM_SAMPLE: u64 = 1;
@@ -17,7 +17,7 @@ const STREAM_SAMPLE: u64 = 1;
 /// The whole serialisable state; the parameters are recomputed on deserialisation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct State {
+pub(crate) struct State {
     config: EsConfig,
     genome_len: usize,
     seed: u64,
@@ -286,78 +286,51 @@ impl SepCmaes {
     }
 }
 
-impl Optimizer for SepCmaes {
-    fn ask(&mut self) -> Result<Batch, EvoError> {
-        let s = &mut self.state;
-        if s.pending.is_none() {
-            let lambda = self.params.lambda;
-            s.pending = Some(Pending::draw(
-                &mut s.rng_sample,
-                s.iterations,
-                lambda,
-                s.genome_len,
-            ));
+impl EsStrategy for SepCmaes {
+    type State = State;
+    const NAME: &'static str = "sep-cmaes";
+
+    fn state(&self) -> &State {
+        &self.state
+    }
+
+    fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
+    fn book(s: &mut State) -> Book<'_> {
+        Book {
+            iterations: s.iterations,
+            genome_len: s.genome_len,
+            pending: &mut s.pending,
+            rng_sample: &mut s.rng_sample,
         }
+    }
+
+    fn counts(s: &State) -> (u64, usize, Option<&Pending>) {
+        (s.iterations, s.genome_len, s.pending.as_ref())
+    }
+
+    fn lambda(&self) -> usize {
+        self.params.lambda
+    }
+
+    fn genome(&self, z: &[f64]) -> Vec<f64> {
         let s = &self.state;
-        let p = s.pending.as_ref().ok_or(EvoError::NotAsked)?;
-        let genomes =
-            p.z.iter()
-                .map(|z| {
-                    s.mean
-                        .iter()
-                        .zip(&s.cov_diag)
-                        .zip(z)
-                        .map(|((m, c), z)| m + s.sigma * (c.sqrt() * z))
-                        .collect()
-                })
-                .collect();
-        Ok(Batch {
-            generation: p.generation,
-            genomes,
-        })
+        s.mean
+            .iter()
+            .zip(&s.cov_diag)
+            .zip(z)
+            .map(|((m, c), z)| m + s.sigma * (c.sqrt() * z))
+            .collect()
     }
 
-    fn tell(&mut self, fitness: &[f64]) -> Result<(), EvoError> {
-        check_fitness(self.state.pending.as_ref(), fitness)?;
-        let pending = self.state.pending.as_ref().ok_or(EvoError::NotAsked)?;
-        let next = self
-            .updated(pending, fitness)
-            .map_err(EvoError::NumericalBreakdown)?;
-        self.state = next;
-        Ok(())
+    fn updated(&self, pending: &Pending, fitness: &[f64]) -> Result<State, String> {
+        SepCmaes::updated(self, pending, fitness)
     }
 
-    fn generation(&self) -> u64 {
-        generation_of(self.state.iterations)
-    }
-
-    fn evaluations(&self) -> u64 {
-        self.state.iterations * self.params.lambda as u64
-    }
-
-    fn is_initialised(&self) -> bool {
-        self.state.iterations > 0
-    }
-
-    fn genome_len(&self) -> usize {
-        self.state.genome_len
-    }
-
-    fn name(&self) -> &'static str {
-        "sep-cmaes"
-    }
-}
-
-impl Serialize for SepCmaes {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.state.serialize(serializer)
-    }
-}
-
-impl<'de> Deserialize<'de> for SepCmaes {
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let state = State::deserialize(deserializer)?;
-        SepCmaes::check(&state).map_err(serde::de::Error::custom)?;
+    fn from_state(state: State) -> Result<SepCmaes, EvoError> {
+        SepCmaes::check(&state)?;
         let n = state.genome_len;
         Ok(SepCmaes {
             params: CmaParams::separable(n, state.config.lambda(n)),
@@ -366,10 +339,23 @@ impl<'de> Deserialize<'de> for SepCmaes {
     }
 }
 
+impl Serialize for SepCmaes {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        es::serialize(self, serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for SepCmaes {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        es::deserialize(deserializer)
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // hand computations read best with indices
 mod tests {
     use super::*;
+    use crate::Optimizer;
 
     #[test]
     fn first_batch_and_one_update_by_hand() {
