@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::es::{
-    self, Book, EsStrategy, Pending, check_finite, check_genome_len, chi_n, derives_from,
+    self, EsStrategy, Pending, check_finite, check_genome_len, chi_n, derives_from, es_bookkeeping,
     generation_of, rank_best_first, stream,
 };
 use crate::{EsConfig, EvoError};
@@ -568,30 +568,7 @@ impl EsStrategy for Cmaes {
     type State = State;
     const NAME: &'static str = "cmaes";
 
-    fn state(&self) -> &State {
-        &self.state
-    }
-
-    fn state_mut(&mut self) -> &mut State {
-        &mut self.state
-    }
-
-    fn book(s: &mut State) -> Book<'_> {
-        Book {
-            iterations: s.iterations,
-            genome_len: s.genome_len,
-            pending: &mut s.pending,
-            rng_sample: &mut s.rng_sample,
-        }
-    }
-
-    fn counts(s: &State) -> (u64, usize, Option<&Pending>) {
-        (s.iterations, s.genome_len, s.pending.as_ref())
-    }
-
-    fn lambda(&self) -> usize {
-        self.params.lambda
-    }
+    es_bookkeeping!();
 
     fn genome(&self, z: &[f64]) -> Vec<f64> {
         let y = self.y_of(z);

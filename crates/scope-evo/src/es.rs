@@ -279,6 +279,40 @@ pub(crate) trait EsStrategy: Sized {
     fn from_state(state: Self::State) -> Result<Self, EvoError>;
 }
 
+/// The bookkeeping accessors of an [`EsStrategy`] impl, for a strategy struct with fields
+/// `state` (whose type has `iterations`, `genome_len`, `pending` and `rng_sample`, as every ES
+/// state here does) and `params` (with `lambda`). Written once here rather than in each
+/// strategy's file.
+macro_rules! es_bookkeeping {
+    () => {
+        fn state(&self) -> &Self::State {
+            &self.state
+        }
+
+        fn state_mut(&mut self) -> &mut Self::State {
+            &mut self.state
+        }
+
+        fn book(s: &mut Self::State) -> $crate::es::Book<'_> {
+            $crate::es::Book {
+                iterations: s.iterations,
+                genome_len: s.genome_len,
+                pending: &mut s.pending,
+                rng_sample: &mut s.rng_sample,
+            }
+        }
+
+        fn counts(s: &Self::State) -> (u64, usize, Option<&$crate::es::Pending>) {
+            (s.iterations, s.genome_len, s.pending.as_ref())
+        }
+
+        fn lambda(&self) -> usize {
+            self.params.lambda
+        }
+    };
+}
+pub(crate) use es_bookkeeping;
+
 impl<T: EsStrategy> crate::Optimizer for T {
     fn ask(&mut self) -> Result<crate::Batch, EvoError> {
         let lambda = self.lambda();

@@ -6,8 +6,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::es::{
-    self, Book, EsStrategy, MAX_ES_GENOME_LEN, Pending, check_finite, check_genome_len,
-    derives_from, generation_of, rank_best_first, stream,
+    self, EsStrategy, MAX_ES_GENOME_LEN, Pending, check_finite, check_genome_len, derives_from,
+    es_bookkeeping, generation_of, rank_best_first, stream,
 };
 use crate::{CmaParams, EsConfig, EvoError};
 
@@ -290,30 +290,7 @@ impl EsStrategy for SepCmaes {
     type State = State;
     const NAME: &'static str = "sep-cmaes";
 
-    fn state(&self) -> &State {
-        &self.state
-    }
-
-    fn state_mut(&mut self) -> &mut State {
-        &mut self.state
-    }
-
-    fn book(s: &mut State) -> Book<'_> {
-        Book {
-            iterations: s.iterations,
-            genome_len: s.genome_len,
-            pending: &mut s.pending,
-            rng_sample: &mut s.rng_sample,
-        }
-    }
-
-    fn counts(s: &State) -> (u64, usize, Option<&Pending>) {
-        (s.iterations, s.genome_len, s.pending.as_ref())
-    }
-
-    fn lambda(&self) -> usize {
-        self.params.lambda
-    }
+    es_bookkeeping!();
 
     fn genome(&self, z: &[f64]) -> Vec<f64> {
         let s = &self.state;
