@@ -214,19 +214,6 @@ fn read_spec(dir: &Path) -> Result<Option<(Vec<String>, usize)>, String> {
     Ok(Some((methods, runs)))
 }
 
-fn now_unix() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0)
-}
-
-fn this_host() -> Option<String> {
-    fs::read_to_string("/proc/sys/kernel/hostname")
-        .ok()
-        .map(|s| s.trim().to_string())
-}
-
 /// Marks `st` finished if the folder has no progress file but its `summary.json` says
 /// `finished: true`, taking the counts from the summary.
 fn imported(dir: &Path, st: &mut RunStatus) {
@@ -338,7 +325,7 @@ pub fn read_run(dir: &Path, index: usize) -> RunStatus {
             // Only checkable on the writer's own host: a run killed hard (SIGKILL, OOM, node
             // failure) leaves `running` behind.
             if let (Some(host), Some(pid)) = (&st.host, st.pid)
-                && this_host().as_deref() == Some(host.as_str())
+                && crate::io::host_name() == *host
                 && !Path::new(&format!("/proc/{pid}")).exists()
             {
                 st.detail = Some(format!(
@@ -407,7 +394,7 @@ pub fn scan(dir: &Path) -> Result<TreeStatus, StatusError> {
         expected_runs,
         spec_problem,
         methods,
-        scanned_unix: now_unix(),
+        scanned_unix: crate::io::now_unix(),
     })
 }
 
