@@ -1,7 +1,8 @@
 //! The cost of evaluating through the one door ([`Evaluator::evaluate_batch`]) against the bare
 //! loop the run engine had before it (set the genome, run the trial, read the fitness),
 //! measured side by side in one run: the ratio is what the door costs. One 15 s Mantis trial in
-//! continuous mode per iteration.
+//! continuous mode per iteration; and the cost of a fresh evaluator, which `par_evaluate` pays
+//! per genome.
 //!
 //!     cargo bench -p scope-run --bench evaluate
 
@@ -33,6 +34,10 @@ fn bench(c: &mut Criterion) {
         b.iter(|| ev.evaluate_batch(&g).unwrap()[0].fitness)
     });
     group.finish();
+    // What `par_evaluate` adds per genome: a fresh simulator and policy.
+    c.bench_function("a fresh evaluator (Simulator::new + Policy::new)", |b| {
+        b.iter(|| Evaluator::new(&setup).unwrap().policy().genome_len())
+    });
 }
 
 criterion_group!(benches, bench);

@@ -61,7 +61,7 @@ impl RunSetup {
             let (k2, _rho) = match choices.energy_k2 {
                 Some(c) => c,
                 None => {
-                    let c = inputs::dct2::energy_k2(cfg, threshold)?;
+                    let c = energy_k2(cfg, threshold)?;
                     choices.energy_k2 = Some(c);
                     c
                 }
@@ -143,6 +143,41 @@ impl RunSetup {
 /// with `first + G·per >= evaluations`.
 pub fn generations_for_budget(evaluations: u64, first: u64, per: u64) -> u64 {
     evaluations.saturating_sub(first).div_ceil(per.max(1))
+}
+
+/// The k2 that `compression.energy = threshold` chooses: the smallest k2 whose block (every
+/// row, k1 = legs) keeps at least `threshold` of the energy of the pose history the run's first
+/// control cycle sees, `ρ(legs, k2) ≥ threshold` (reference sheet §1), with that ρ. That history
+/// does not depend on any genome (the first cycle's read step holds the keyframe), so a probe
+/// simulator of the same config finds it exactly. [`RunSetup::resolve`] calls it once and
+/// records the choice.
+pub fn energy_k2(cfg: &Config, threshold: f64) -> Result<(usize, f64), ConfigError> {
+    struct Capture(Option<Vec<f64>>);
+    impl scope_sim::Controller for Capture {
+        fn gait_params(&mut self, h: &scope_sim::PoseHistory, out: &mut [f64]) {
+            self.0.get_or_insert_with(|| h.as_slice().to_vec());
+            out.fill(0.0);
+        }
+    }
+    let sim_err = |e: scope_sim::SimError| ConfigError::Section(e.to_string());
+    let probe_cfg = scope_sim::SimConfig {
+        trial_steps: cfg.sim.read_steps,
+        ..cfg.sim.clone()
+    };
+    let mut sim = scope_sim::Simulator::new(&probe_cfg).map_err(sim_err)?;
+    sim.seed_sensor_noise(inputs::sub_seed(cfg.run.seed, inputs::seeds::SENSOR_NOISE));
+    let dims = Dims::of(cfg, sim.robot());
+    let mut cap = Capture(None);
+    sim.run_trial(&mut cap);
+    let x = cap
+        .0
+        .ok_or_else(|| ConfigError::Section("compression.energy: the probe saw no frame".into()))?;
+    let mut xl = vec![0.0; dims.len()];
+    dims.permute(cfg.compression.layout, &x, &mut xl);
+    let coeffs = scope_dct::dct2(&xl, dims.rows, dims.cols())
+        .map_err(|e| ConfigError::Section(format!("compression.energy: {e}")))?;
+    scope_dct::smallest_k2_for_ratio(&coeffs, dims.rows, dims.cols(), dims.rows, threshold)
+        .map_err(|e| ConfigError::Section(format!("compression.energy = {threshold}: {e}")))
 }
 
 #[cfg(test)]

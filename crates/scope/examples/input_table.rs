@@ -33,7 +33,7 @@ fn arm(name: &str, base: &Config) -> anyhow::Result<Config> {
     match name {
         "channel-major" => c.compression.layout = Layout::ChannelMajor,
         "energy-0.9" => {
-            let (k2, _) = inputs::dct2::energy_k2(&c, 0.9)?;
+            let (k2, _) = scope::setup::energy_k2(&c, 0.9)?;
             c.compression.k2 = k2;
         }
         "raw-mean" => {
