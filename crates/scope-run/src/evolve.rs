@@ -304,13 +304,13 @@ fn resume_state(
             policy.genome_len()
         )));
     }
-    let csv = EvaluationsCsv::resume(&folder.path(files::EVALUATIONS), ck.csv_len)?;
+    let csv = EvaluationsCsv::resume(&folder.path(files::EVALUATIONS), ck.csv_len, &ckpt_path)?;
     let state = Loop {
         opt: ck.optimizer,
         eval: Evaluator::from_parts(sim, policy),
         stats: ck.stats,
         csv,
-        choices: ck.choices,
+        choices: setup.choices.clone(),
     };
     Ok((setup, state))
 }
@@ -350,11 +350,11 @@ fn evolve_loop(
             batch_mean: st.stats.last_mean,
             best_so_far: st.stats.best_so_far,
         };
-        let observers: [&mut dyn BatchObserver; 2] = [&mut st.csv, &mut callback];
-        for o in observers {
-            o.on_batch(batch.generation, &batch.genomes, &evals, &info)?;
-        }
+        st.csv
+            .on_batch(batch.generation, &batch.genomes, &evals, &info)?;
+        // Wall time spent evaluating and recording, not in the caller's observer.
         st.stats.wall_s += t0.elapsed().as_secs_f64();
+        callback.on_batch(batch.generation, &batch.genomes, &evals, &info)?;
         let signal = opts.stop.load(Ordering::SeqCst);
         let done = generation >= generations;
         if signal != 0 && !done {

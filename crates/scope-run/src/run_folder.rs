@@ -438,9 +438,9 @@ impl EvaluationsCsv {
         })
     }
 
-    /// The existing file truncated to `len` bytes (a checkpoint's length: the rows after it
-    /// are written again), opened for appending.
-    pub fn resume(path: &Path, len: u64) -> Result<EvaluationsCsv, EvolveError> {
+    /// The existing file truncated to `len` bytes (the length the checkpoint at `checkpoint`
+    /// recorded: the rows after it are written again), opened for appending.
+    pub fn resume(path: &Path, len: u64, checkpoint: &Path) -> Result<EvaluationsCsv, EvolveError> {
         let file = OpenOptions::new()
             .write(true)
             .open(path)
@@ -448,9 +448,10 @@ impl EvaluationsCsv {
         let have = file.metadata().map_err(io_err(path))?.len();
         if have < len {
             return Err(EvolveError::Checkpoint {
-                path: path.display().to_string(),
+                path: checkpoint.display().to_string(),
                 why: format!(
-                    "is shorter ({have} bytes) than the checkpoint recorded ({len} bytes)"
+                    "{} is shorter ({have} bytes) than the checkpoint recorded ({len} bytes)",
+                    path.display()
                 ),
             });
         }

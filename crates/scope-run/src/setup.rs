@@ -128,8 +128,8 @@ impl RunSetup {
 
     /// A fresh simulator of this setup, its sensor noise seeded from the run's seed.
     pub fn simulator(&self) -> Result<Simulator, ConfigError> {
-        let mut sim =
-            Simulator::new(&self.config.sim).map_err(|e| ConfigError::Section(e.to_string()))?;
+        let mut sim = Simulator::new(&self.config.sim)
+            .map_err(|e| ConfigError::Section(format!("simulator: {e}")))?;
         sim.seed_sensor_noise(inputs::sub_seed(
             self.config.run.seed,
             inputs::seeds::SENSOR_NOISE,

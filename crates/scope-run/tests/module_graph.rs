@@ -15,7 +15,9 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
             files.extend(std::fs::read_dir(&p).unwrap().map(|e| e.unwrap().path()));
             continue;
         }
-        if p.extension().is_none_or(|e| e != "rs") {
+        // Test files (`policy/tests.rs`) are not part of the room's code.
+        if p.extension().is_none_or(|e| e != "rs") || p.file_name().is_some_and(|n| n == "tests.rs")
+        {
             continue;
         }
         let rel = p.strip_prefix(&src).unwrap();
@@ -31,7 +33,9 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
             continue;
         }
         let text = std::fs::read_to_string(&p).unwrap();
-        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        // Code up to the inline test module (`#[cfg(test)] mod tests;` declares a file, which
+        // is read as its own room's code below and skipped there).
+        let code = text.split("\nmod tests {").next().unwrap_or("");
         let uses = g.entry(top.clone()).or_default();
         for line in code.lines().filter(|l| !l.trim_start().starts_with("//")) {
             for part in line.split("crate::").skip(1) {

@@ -818,6 +818,8 @@ pub fn compare(
 /// Measures the setting of `cfg` and the same setting at `opts.reference_dt_s`, and compares
 /// them.
 pub fn check(cfg: &Config, opts: &CheckOptions) -> Result<CheckReport, CheckError> {
+    // A bad seed choice is refused before the reference runs.
+    tasks_of(opts, &selection_seeds(opts))?;
     let mut reference = cfg.clone();
     reference.sim.physics_dt_s = opts.reference_dt_s;
     reference

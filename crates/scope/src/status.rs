@@ -325,6 +325,8 @@ pub fn read_run(dir: &Path, index: usize) -> RunStatus {
             // Only checkable on the writer's own host: a run killed hard (SIGKILL, OOM, node
             // failure) leaves `running` behind.
             if let (Some(host), Some(pid)) = (&st.host, st.pid)
+                && Path::new("/proc/self").exists()
+                && host != "unknown"
                 && crate::io::host_name() == *host
                 && !Path::new(&format!("/proc/{pid}")).exists()
             {

@@ -349,9 +349,9 @@ impl ExperimentPlan {
         c
     }
 
-    /// Evaluations one run of arm `k` does, where it can be told without building the robot
-    /// (SSGA: population + 2 per generation); `None` for other optimisers (the batch size
-    /// depends on the genome).
+    /// Evaluations one run of arm `k` does: its budget if it has one, population + 2 per
+    /// generation for the SSGA, λ per generation for an ES (λ from the genome, so the arm is
+    /// resolved for its robot).
     pub fn evaluations_per_run(&self, k: usize) -> u64 {
         let c = &self.arms[k].config;
         if let Some(e) = c.run.evaluations {

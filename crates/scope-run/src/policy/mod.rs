@@ -40,7 +40,7 @@ pub trait PolicyHead: Send {
     fn act(&mut self, c: &[f64], x: &[f64], out: &mut [f64]);
 }
 
-/// Sizes of a config's policy: what `scope config show` prints and `summary.json` records.
+/// Sizes of a config's policy: what `scope experiment show` prints and `summary.json` records.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct PolicySize {
     /// Features the encoder produces per control cycle.

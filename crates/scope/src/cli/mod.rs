@@ -28,13 +28,13 @@ pub fn exit_code(err: &anyhow::Error) -> i32 {
 }
 
 /// The error and its causes on one line, joined by ": ", each cause said once: a cause whose
-/// text a message before it already holds (a `thiserror` message that prints its own `source`,
+/// text the line already ends with (a `thiserror` message that prints its own `source` last,
 /// which anyhow's chain then prints again) is skipped.
 pub fn one_line(err: &anyhow::Error) -> String {
     let mut line = String::new();
     for cause in err.chain() {
         let text = cause.to_string();
-        if text.is_empty() || line.contains(&text) {
+        if text.is_empty() || line.ends_with(&text) {
             continue;
         }
         if !line.is_empty() {
@@ -140,7 +140,9 @@ fn parse_mode(s: &str) -> Result<TrialMode, String> {
 }
 
 impl ConfigArgs {
-    /// The resolved, validated config.
+    /// The layered config, checked field by field and for its robot ([`scope::RunSetup`]:
+    /// a block larger than the history, a genome the GA cannot cut), so that a command refuses
+    /// it before it writes anything.
     pub fn resolve(&self) -> anyhow::Result<Config> {
         let mut cfg = layered_config(self.preset.as_deref(), &self.config)?;
         if let Some(s) = self.seed {
@@ -161,7 +163,7 @@ impl ConfigArgs {
         if let Some(t) = &self.terrain {
             cfg.sim.terrain = t.clone();
         }
-        cfg.validate().context("invalid config")?;
+        scope::RunSetup::resolve(&cfg).context("invalid config")?;
         Ok(cfg)
     }
 }

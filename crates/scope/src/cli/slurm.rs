@@ -81,6 +81,11 @@ pub fn write_and_submit(
     a: &JobArgs,
     _compare: bool,
 ) -> anyhow::Result<()> {
+    // Every arm as its tasks will run it: refused here, not on the cluster.
+    for arm in &arms {
+        scope::RunSetup::resolve(&arm.config)
+            .with_context(|| format!("arm {}: invalid config", arm.name))?;
+    }
     let time_limit = TimeLimit::parse(&a.time)?;
     let scope_bin = match &a.scope_bin {
         Some(p) => absolute(p)?,
