@@ -7,6 +7,7 @@
 //! | `cmaes` | [`Cmaes`] | [`EsConfig`] | O(n²) (+ O(n³) every few generations) | up to a few hundred genes |
 //! | `sep-cmaes` | [`SepCmaes`] | [`EsConfig`] | O(n) | thousands of genes (the 5400-gene raw genome) |
 //! | `snes` | [`Snes`] | [`EsConfig`] | O(n) | thousands of genes |
+//! | quality diversity (`scope optimize --algorithm map-elites`; not yet a run's `Algorithm`) | [`MapElites`] | [`MapElitesConfig`] | O(n) + an archive insertion | a map of diverse elites (quality diversity); needs a behaviour descriptor per evaluation |
 //!
 //! Every optimiser implements [`Optimizer`]: it proposes genomes ([`Optimizer::ask`]), the
 //! caller evaluates them and reports the fitnesses ([`Optimizer::tell`]; **higher is better**
@@ -85,6 +86,7 @@ mod config;
 mod error;
 mod es;
 mod ga;
+mod map_elites;
 pub mod ops;
 mod optimizer;
 mod sep_cmaes;
@@ -97,6 +99,9 @@ pub use config::{GaConfig, MAX_POPULATION, MIN_TOURNAMENT, Replacement};
 pub use error::EvoError;
 pub use es::{EsConfig, MAX_ES_GENOME_LEN, default_popsize};
 pub use ga::{Batch, Breeding, Individual, SteadyStateGa, Told};
+pub use map_elites::{
+    Elite, Emitter, GridArchive, Insert, MAX_CELLS, MapElites, MapElitesConfig, QdStats, planar_arm,
+};
 pub use ops::Mutation;
 pub use optimizer::{Evaluation, Optimizer, run_optimizer};
 pub use sep_cmaes::SepCmaes;

@@ -1,15 +1,20 @@
 //! `scope optimize`: minimise a standard test function with one of the optimisers (the sanity
-//! check users know from pycma and COCO), one JSON object out.
+//! check users know from pycma and COCO), or fill the planar-arm repertoire with MAP-Elites (the
+//! check pyribs's tutorials use), one JSON object out.
 
-use scope_evo::{Algorithm, Function, minimize};
+use scope_evo::{
+    Algorithm, Emitter, Evaluation, Function, MapElites, MapElitesConfig, Optimizer, minimize,
+    planar_arm,
+};
 
 /// Arguments of `scope optimize`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// ssga, cmaes, sep-cmaes or snes.
+    /// ssga, cmaes, sep-cmaes, snes, or map-elites (with --function arm).
     #[arg(long)]
     algorithm: String,
-    /// sphere, ellipsoid, cigar, discus, rosenbrock or rastrigin (as pycma's cma.ff).
+    /// sphere, ellipsoid, cigar, discus, rosenbrock or rastrigin (as pycma's cma.ff); arm (the
+    /// planar-arm repertoire, for map-elites).
     #[arg(long)]
     function: String,
     /// Dimension n.
@@ -33,11 +38,36 @@ pub struct Args {
     /// Samples per generation λ (default: the algorithm's own).
     #[arg(long, allow_negative_numbers = true)]
     popsize: Option<i64>,
+    /// map-elites: the grid, bins per descriptor dimension, e.g. 100x100.
+    #[arg(long, default_value = "100x100")]
+    archive: String,
+    /// map-elites: iso-line or gaussian.
+    #[arg(long, default_value = "iso-line")]
+    emitter: String,
+    /// map-elites: σ_iso of the iso+line emitter.
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    iso_sigma: f64,
+    /// map-elites: σ_line of the iso+line emitter.
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
+    line_sigma: f64,
+    /// map-elites: σ of the Gaussian emitter.
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    sigma: f64,
+    /// map-elites: solutions per batch.
+    #[arg(long, default_value_t = 100, allow_negative_numbers = true)]
+    batch: i64,
+    /// map-elites: evaluations (rounded up to whole batches).
+    #[arg(long, default_value_t = 20_000, allow_negative_numbers = true)]
+    evals: i64,
 }
 
 /// Runs `scope optimize`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let algorithm = Algorithm::parse(&a.algorithm)?;
+    if a.algorithm == "map-elites" {
+        return map_elites(a);
+    }
+    let algorithm = Algorithm::parse(&a.algorithm)
+        .map_err(|e| anyhow::anyhow!("{e} (or map-elites, with --function arm)"))?;
     let function = Function::parse(&a.function)?;
     if a.dim < 1 {
         anyhow::bail!("--dim = {}: must be at least 1", a.dim);
@@ -68,6 +98,95 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "evaluations_to_target": r.evaluations_to_target,
         "best_f": r.best_f,
         "reached": r.reached,
+    });
+    println!("{out}");
+    Ok(())
+}
+
+/// MAP-Elites on the planar arm of `--dim` links: a grid over the end effector's [−1, 1]², joint
+/// angles in [−π, π] (solutions clipped there), starting from x0 = 0 as pyribs's
+/// `IsoLineEmitter` does; the QD score is counted from −π², the lowest fitness (−Var(θ) ≥ −π²
+/// for angles in [−π, π]).
+fn map_elites(a: Args) -> anyhow::Result<()> {
+    use std::f64::consts::PI;
+    if a.function != "arm" {
+        anyhow::bail!(
+            "--function = {}: map-elites runs the planar-arm repertoire, --function arm",
+            a.function
+        );
+    }
+    if !(1..=10_000).contains(&a.dim) {
+        anyhow::bail!("--dim = {}: must be between 1 and 10000 links", a.dim);
+    }
+    if a.batch < 1 || a.evals < 1 {
+        anyhow::bail!(
+            "--batch = {}, --evals = {}: both must be at least 1",
+            a.batch,
+            a.evals
+        );
+    }
+    let bins = a
+        .archive
+        .split('x')
+        .map(|b| b.trim().parse::<usize>())
+        .collect::<Result<Vec<_>, _>>()
+        .ok()
+        .filter(|b| b.len() == 2)
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "--archive = {:?}: must be two bin counts AxB (the arm's descriptor is 2-D), e.g. 100x100",
+                a.archive
+            )
+        })?;
+    let emitter = match a.emitter.as_str() {
+        "iso-line" => Emitter::IsoLine {
+            iso_sigma: a.iso_sigma,
+            line_sigma: a.line_sigma,
+        },
+        "gaussian" => Emitter::Gaussian { sigma: a.sigma },
+        e => anyhow::bail!("--emitter = {e:?}: must be iso-line or gaussian"),
+    };
+    let cfg = MapElitesConfig {
+        bins,
+        ranges: vec![[-1.0, 1.0]; 2],
+        emitter,
+        batch: a.batch as usize,
+        initial: 0,
+        x0: 0.0,
+        bounds: Some([-PI, PI]),
+        qd_offset: -PI * PI,
+    };
+    let mut me = MapElites::new(cfg, a.dim as usize, a.seed)?;
+    while me.evaluations() < a.evals as u64 {
+        let batch = me.ask()?;
+        let evals: Vec<Evaluation> = batch
+            .genomes
+            .iter()
+            .map(|g| {
+                let (fitness, d) = planar_arm(g);
+                Evaluation {
+                    fitness,
+                    descriptor: Some(d.to_vec()),
+                }
+            })
+            .collect();
+        me.tell_evaluations(&evals)?;
+    }
+    let s = me.stats();
+    let out = serde_json::json!({
+        "algorithm": "map-elites",
+        "function": "arm",
+        "dim": a.dim,
+        "seed": a.seed,
+        "archive": a.archive,
+        "emitter": a.emitter,
+        "evaluations": me.evaluations(),
+        "elites": s.elites,
+        "coverage": s.coverage,
+        "qd_score": s.qd_score,
+        "qd_offset": s.qd_offset,
+        "max_fitness": s.max_fitness,
+        "mean_fitness": s.mean_fitness,
     });
     println!("{out}");
     Ok(())
