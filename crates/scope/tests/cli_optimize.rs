@@ -128,3 +128,69 @@ fn bad_settings_are_one_line_errors() {
         assert!(err.contains(want), "{args:?}: {err}");
     }
 }
+
+/// MAP-Elites on the planar arm: one JSON object whose numbers are consistent with each other
+/// (coverage = elites / cells, a QD score no smaller than the elites times their distance from
+/// the offset's floor), the same for the same seed, and bad settings as one-line errors.
+#[test]
+fn map_elites_fills_the_arm_repertoire_and_reports_json() {
+    let args = [
+        "optimize",
+        "--algorithm",
+        "map-elites",
+        "--function",
+        "arm",
+        "--dim",
+        "6",
+        "--archive",
+        "20x20",
+        "--batch",
+        "50",
+        "--evals",
+        "3000",
+        "--emitter",
+        "iso-line",
+        "--iso-sigma",
+        "0.05",
+        "--seed",
+        "2",
+    ];
+    let out = scope(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let elites = v["elites"].as_u64().unwrap() as f64;
+    assert_eq!(v["evaluations"], 3000);
+    assert_eq!(v["coverage"].as_f64().unwrap(), elites / 400.0);
+    assert!(elites > 20.0, "{v}");
+    let (qd, offset) = (
+        v["qd_score"].as_f64().unwrap(),
+        v["qd_offset"].as_f64().unwrap(),
+    );
+    let (max, mean) = (
+        v["max_fitness"].as_f64().unwrap(),
+        v["mean_fitness"].as_f64().unwrap(),
+    );
+    assert!((offset + std::f64::consts::PI.powi(2)).abs() < 1e-12);
+    // QD score = Σ (f − offset) = elites · (mean − offset).
+    assert!((qd - elites * (mean - offset)).abs() < 1e-6 * qd, "{v}");
+    assert!(max <= 0.0 && mean <= max, "{v}");
+    assert_eq!(scope(&args).stdout, out.stdout, "not deterministic");
+    for (flag, value, needle) in [
+        ("--archive", "20", "--archive"),
+        ("--function", "sphere", "--function"),
+        ("--emitter", "cma", "--emitter"),
+        ("--batch", "0", "--batch"),
+    ] {
+        let mut a: Vec<&str> = args.to_vec();
+        let i = a.iter().position(|x| *x == flag).unwrap();
+        a[i + 1] = value;
+        let out = scope(&a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    }
+}
