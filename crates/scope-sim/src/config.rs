@@ -15,7 +15,10 @@ pub enum TrialMode {
     /// last one left the robot (re-centred only beyond [`SimConfig::recentre_distance_m`]).
     #[default]
     Continuous,
-    /// Each trial starts from the model's keyframe, at simulation time 0 (independent trials).
+    /// Each trial starts as a fresh simulator's first trial would: from the model's keyframe at
+    /// simulation time 0, with an empty pose history and a sensor that has seen no frame, so the
+    /// same controller gives the same trial every time (independent, repeatable trials; only
+    /// the sensor-noise stream, if `sensor_noise_rad > 0`, goes on from trial to trial).
     Reset,
 }
 

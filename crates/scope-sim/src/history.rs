@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 /// Row = leg (the robot's leg order; the Mantis: RP, RM, RA, LP, LM, LA); within a frame the
 /// `frame_cols = 3·J` columns are `[angle, velocity, acceleration]` of each of the leg's J joints,
 /// root to tip (the Mantis: coxa, femur, tibia: 9 columns), so entry `X[leg, frame_cols·k + c]`
-/// is column `c` of the frame taken `k` cycles ago. It starts as zeros and is never cleared (a
-/// new controller sees its predecessor's frames).
+/// is column `c` of the frame taken `k` cycles ago. It starts as zeros; in continuous mode it is
+/// never cleared (a new controller sees its predecessor's frames), in reset mode it is cleared
+/// at the start of every trial.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PoseHistory {
     rows: usize,
@@ -70,7 +71,7 @@ impl PoseHistory {
         }
     }
 
-    /// Resets X to zeros (only for a fresh simulator; trials never call it).
+    /// Resets X to zeros (a fresh simulator, and the start of every reset-mode trial).
     pub(crate) fn clear(&mut self) {
         self.data.fill(0.0);
     }

@@ -61,7 +61,8 @@ pub struct SimSnapshot {
     pub targets: Vec<f64>,
     /// The gait parameters in force.
     pub params: Vec<f64>,
-    /// Simulated seconds since the simulator was made (the sensor's clock; never reset).
+    /// Simulated seconds since the simulator was made or, in reset mode, since the trial began
+    /// (the sensor's clock).
     pub clock_s: f64,
     /// Trials run.
     pub trials: u64,
@@ -525,7 +526,14 @@ impl Simulator {
     ) -> TrialResult {
         let mut tip_reset = false;
         match self.cfg.mode {
-            TrialMode::Reset => self.reset_to_keyframe(0.0),
+            TrialMode::Reset => {
+                self.reset_to_keyframe(0.0);
+                // Nothing of the previous trial reaches the controller: the history, the
+                // sensor's finite differences and its clock start over, as in a fresh simulator.
+                self.history.clear();
+                self.sensor = PoseSensor::new();
+                self.clock_s = 0.0;
+            }
             TrialMode::Continuous => {
                 if self.reset_when_tipped && self.up_z() < self.cfg.tip_threshold {
                     let t = self.data.time();

@@ -537,3 +537,55 @@ fn the_servo_command_is_held_through_the_control_step_and_torque_limited() {
         );
     }
 }
+
+/// A controller that reads the whole pose history: the tripod's gait parameters shifted by a
+/// function of X's entries, so a history that differs gives a trial that differs.
+struct HistoryReader;
+
+impl Controller for HistoryReader {
+    fn gait_params(&mut self, h: &PoseHistory, out: &mut [f64]) {
+        let base = tripod_gait();
+        let mut p = vec![0.0; out.len()];
+        let mut t = base;
+        t.gait_params(h, &mut p);
+        let x = h.as_slice();
+        let s: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * ((i % 7) as f64 - 3.0))
+            .sum();
+        for (k, (o, b)) in out.iter_mut().zip(&p).enumerate() {
+            *o = b + 0.02 * (s * (k as f64 + 1.0)).sin();
+        }
+    }
+}
+
+#[test]
+fn reset_mode_trials_repeat_and_equal_a_fresh_simulators_first() {
+    // Whole 15 s trials: several control cycles, so the sensor's clock and finite differences
+    // matter too.
+    let cfg = SimConfig {
+        mode: TrialMode::Reset,
+        ..SimConfig::default()
+    };
+    let mut s = sim(cfg.clone());
+    let runs: Vec<TrialResult> = (0..3).map(|_| s.run_trial(&mut HistoryReader)).collect();
+    assert_eq!(runs[0], runs[1]);
+    assert_eq!(runs[1], runs[2]);
+    // After another controller's trial too: nothing of it reaches the next one.
+    s.run_trial(&mut RandomGait(ChaCha8Rng::seed_from_u64(5)));
+    assert_eq!(s.run_trial(&mut HistoryReader), runs[0]);
+    assert_eq!(sim(cfg.clone()).run_trial(&mut HistoryReader), runs[0]);
+    // In continuous mode the controller does see its predecessor's frames: the second trial
+    // starts elsewhere with another history, and differs.
+    let mut c = sim(SimConfig {
+        mode: TrialMode::Continuous,
+        ..cfg
+    });
+    let first = c.run_trial(&mut HistoryReader);
+    assert_eq!(
+        first, runs[0],
+        "a fresh simulator's first trial is the same in both modes"
+    );
+    assert_ne!(c.run_trial(&mut HistoryReader), first);
+}

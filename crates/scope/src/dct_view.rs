@@ -93,7 +93,15 @@ pub fn pose_history_from_trace(
     let mut clock_s = 0.0;
     let mut frames_taken = 0;
     let mut last_frame_row = None;
+    let mut trial = trace.rows.first().map(|r| r.trial);
     for (i, row) in trace.rows.iter().enumerate() {
+        // A reset-mode trial starts as a fresh simulator: empty history, new sensor and clock.
+        if cfg.mode == scope_sim::TrialMode::Reset && Some(row.trial) != trial {
+            history = PoseHistory::new(trace.legs.len(), 3 * joints, cfg.history_frames);
+            sensor = PoseSensor::new();
+            clock_s = 0.0;
+            trial = Some(row.trial);
+        }
         // The simulator advances its clock after every control step's physics, then reads.
         clock_s += cfg.control_dt_s;
         if row.step % cycle != read_step {

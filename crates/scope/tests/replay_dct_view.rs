@@ -87,8 +87,7 @@ fn writes_three_pngs_from_a_trace_and_matches_the_simulators_history() {
 
 #[test]
 fn reset_mode_history_matches_the_simulator_too() {
-    // Reset trials restart MuJoCo's time but not the sensor's clock: the rebuild must follow the
-    // clock, not t_s.
+    // A reset trial starts over (history, sensor, clock): the rebuild of trial 2 must too.
     let cfg = SimConfig {
         mode: scope_sim::TrialMode::Reset,
         ..SimConfig::default()
