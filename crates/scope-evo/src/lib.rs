@@ -100,7 +100,8 @@ pub use error::EvoError;
 pub use es::{EsConfig, MAX_ES_GENOME_LEN, default_popsize};
 pub use ga::{Batch, Breeding, Individual, SteadyStateGa, Told};
 pub use map_elites::{
-    Elite, Emitter, GridArchive, Insert, MAX_CELLS, MapElites, MapElitesConfig, QdStats, planar_arm,
+    Elite, Emitter, GridArchive, Insert, MAX_CELLS, MapElites, MapElitesConfig, QdStats,
+    planar_arm, planar_arm_batch,
 };
 pub use ops::Mutation;
 pub use optimizer::{Evaluation, Optimizer, run_optimizer};

@@ -652,6 +652,20 @@ pub fn planar_arm(theta: &[f64]) -> (f64, [f64; 2]) {
     (-var, [x, y])
 }
 
+/// [`planar_arm`] of every genome, as the evaluations a MAP-Elites run is told.
+pub fn planar_arm_batch(genomes: &[Vec<f64>]) -> Vec<Evaluation> {
+    genomes
+        .iter()
+        .map(|g| {
+            let (fitness, d) = planar_arm(g);
+            Evaluation {
+                fitness,
+                descriptor: Some(d.to_vec()),
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -742,18 +756,8 @@ mod tests {
                 me = serde_json::from_str(&text).unwrap();
             }
             let batch = me.ask().unwrap();
-            let evals: Vec<Evaluation> = batch
-                .genomes
-                .iter()
-                .map(|g| {
-                    let (fitness, d) = planar_arm(g);
-                    Evaluation {
-                        fitness,
-                        descriptor: Some(d.to_vec()),
-                    }
-                })
-                .collect();
-            me.tell_evaluations(&evals).unwrap();
+            me.tell_evaluations(&planar_arm_batch(&batch.genomes))
+                .unwrap();
         }
         me
     }

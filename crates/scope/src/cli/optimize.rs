@@ -3,8 +3,7 @@
 //! check pyribs's tutorials use), one JSON object out.
 
 use scope_evo::{
-    Algorithm, Emitter, Evaluation, Function, MapElites, MapElitesConfig, Optimizer, minimize,
-    planar_arm,
+    Algorithm, Emitter, Function, MapElites, MapElitesConfig, Optimizer, minimize, planar_arm_batch,
 };
 
 /// Arguments of `scope optimize`.
@@ -159,18 +158,7 @@ fn map_elites(a: Args) -> anyhow::Result<()> {
     let mut me = MapElites::new(cfg, a.dim as usize, a.seed)?;
     while me.evaluations() < a.evals as u64 {
         let batch = me.ask()?;
-        let evals: Vec<Evaluation> = batch
-            .genomes
-            .iter()
-            .map(|g| {
-                let (fitness, d) = planar_arm(g);
-                Evaluation {
-                    fitness,
-                    descriptor: Some(d.to_vec()),
-                }
-            })
-            .collect();
-        me.tell_evaluations(&evals)?;
+        me.tell_evaluations(&planar_arm_batch(&batch.genomes))?;
     }
     let s = me.stats();
     let out = serde_json::json!({
