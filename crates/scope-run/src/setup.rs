@@ -126,13 +126,18 @@ impl RunSetup {
         Policy::new(&self.effective, &self.robot)
     }
 
-    /// A fresh simulator of this setup, its sensor noise seeded from the run's seed.
+    /// A fresh simulator of this setup, its sensor noise and conditions (random pushes) seeded
+    /// from the run's seed, each from its own stream.
     pub fn simulator(&self) -> Result<Simulator, ConfigError> {
         let mut sim = Simulator::new(&self.config.sim)
             .map_err(|e| ConfigError::Section(format!("simulator: {e}")))?;
         sim.seed_sensor_noise(inputs::sub_seed(
             self.config.run.seed,
             inputs::seeds::SENSOR_NOISE,
+        ));
+        sim.seed_conditions(inputs::sub_seed(
+            self.config.run.seed,
+            inputs::seeds::CONDITIONS,
         ));
         Ok(sim)
     }
@@ -166,6 +171,7 @@ pub fn energy_k2(cfg: &Config, threshold: f64) -> Result<(usize, f64), ConfigErr
     };
     let mut sim = scope_sim::Simulator::new(&probe_cfg).map_err(sim_err)?;
     sim.seed_sensor_noise(inputs::sub_seed(cfg.run.seed, inputs::seeds::SENSOR_NOISE));
+    sim.seed_conditions(inputs::sub_seed(cfg.run.seed, inputs::seeds::CONDITIONS));
     let dims = Dims::of(cfg, sim.robot());
     let mut cap = Capture(None);
     sim.run_trial(&mut cap);

@@ -142,6 +142,10 @@ pub struct SimConfig {
     /// A body higher than this above the ground (or more than 1 m below it) is a blow-up: 10 m
     /// (a Mantis cannot jump a tenth of that with its torque limits).
     pub fault_height_limit_m: f64,
+    /// Pushes on the torso during every trial (`[sim.push]`, [`crate::Push`]). Default none; a
+    /// config without it serialises (and hashes) as before pushes existed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub push: Option<crate::Push>,
 }
 
 impl Default for SimConfig {
@@ -173,6 +177,7 @@ impl Default for SimConfig {
             reset_when_tipped: None,
             fault_speed_limit: 1000.0,
             fault_height_limit_m: 10.0,
+            push: None,
         }
     }
 }
@@ -204,6 +209,9 @@ impl SimConfig {
 
     /// Checks every field; the error names the field, its value and the allowed range.
     pub fn validate(&self) -> Result<(), SimError> {
+        if let Some(p) = &self.push {
+            p.validate()?;
+        }
         positive("control_dt_s", self.control_dt_s)?;
         if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {
             return Err(SimError::config(

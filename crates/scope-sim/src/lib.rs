@@ -55,6 +55,7 @@ mod error;
 mod gait;
 mod history;
 mod model;
+mod push;
 mod sim;
 mod terrain;
 mod trace;
@@ -66,6 +67,7 @@ pub use history::{PoseHistory, PoseSensor};
 pub use model::{
     BUILTIN_MODEL_XML, BUILTIN_MODELS, RobotLayout, TORSO_BODY, builtin_model, builtin_model_names,
 };
+pub use push::{Push, PushDirection};
 pub use sim::{SimSnapshot, Simulator, TrialResult, silence_mujoco_log};
 pub use terrain::{TERRAIN_HALF_EXTENT_M, TERRAIN_PERIOD_M, Terrain};
 pub use trace::{Trace, TraceError, TraceRow, read_trace_csv, trace_header, write_trace_csv};

@@ -202,6 +202,8 @@ pub(crate) struct Layout {
     pub foot_geom: Vec<usize>,
     pub root_qpos: usize,
     pub root_dof: usize,
+    /// The torso's body id (pushes act on it).
+    pub torso_body: usize,
     /// The keyframe's joint angles, motor order.
     pub key_angles: Vec<f64>,
     /// The actuators are position servos (`biasprm[1] != 0`): ctrl is a target angle.
@@ -435,6 +437,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         actuator_id,
         foot_geom,
         root_qpos: m.jnt_qposadr()[root] as usize,
+        torso_body: torso,
         root_dof: m.jnt_dofadr()[root] as usize,
         position_servo,
         kv: vec![0.0; motors],

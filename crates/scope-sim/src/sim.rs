@@ -4,7 +4,7 @@ use std::sync::Once;
 
 use mujoco_rs::mujoco_c::{mjtState, mjtWarning};
 use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::gait::cpg_target;
 use crate::history::{PoseHistory, PoseSensor};
 use crate::model::{self, Layout, RobotLayout};
+use crate::push::PushStep;
 use crate::trace::TraceRow;
 use crate::{Controller, ServoUpdate, SimConfig, SimError, TorqueLimit, TrialMode};
 
@@ -74,6 +75,9 @@ pub struct SimSnapshot {
     /// The sensor-noise stream (where it is in its sequence).
     #[serde(default = "default_noise_rng")]
     pub sensor_rng: ChaCha8Rng,
+    /// The conditions' stream (random push directions), where it is in its sequence.
+    #[serde(default = "default_noise_rng")]
+    pub condition_rng: ChaCha8Rng,
 }
 
 fn default_noise_rng() -> ChaCha8Rng {
@@ -124,6 +128,10 @@ pub struct Simulator {
     physics_wall: std::time::Duration,
     /// The sensor-noise stream (used only with `sensor_noise_rad > 0`).
     sensor_rng: ChaCha8Rng,
+    /// The conditions' stream (random push directions; used only with `sim.push`).
+    condition_rng: ChaCha8Rng,
+    /// The heading (rad) of the push in progress.
+    push_heading: f64,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -230,6 +238,8 @@ impl Simulator {
             spawn_lift_m: 0.0,
             physics_wall: std::time::Duration::ZERO,
             sensor_rng: default_noise_rng(),
+            condition_rng: default_noise_rng(),
+            push_heading: 0.0,
         };
         sim.history.clear();
         sim.reset_to_keyframe(0.0);
@@ -244,6 +254,12 @@ impl Simulator {
     /// the noise is the same for the same run and different across runs.
     pub fn seed_sensor_noise(&mut self, seed: u64) {
         self.sensor_rng = ChaCha8Rng::seed_from_u64(seed);
+    }
+
+    /// Seeds the conditions' stream (the directions of `sim.push` with `direction = "random"`):
+    /// a run seeds it from its own seed, as it does the sensor noise.
+    pub fn seed_conditions(&mut self, seed: u64) {
+        self.condition_rng = ChaCha8Rng::seed_from_u64(seed);
     }
 
     /// The configuration in force.
@@ -590,6 +606,9 @@ impl Simulator {
                     });
                 }
             }
+            if self.cfg.push.is_some() {
+                self.push(step as f64 * cdt);
+            }
             let fault = self.physics_step();
             self.clock_s += cdt;
             if let Some(f) = fault {
@@ -628,6 +647,36 @@ impl Simulator {
             res.distance_m = dist;
         }
         res
+    }
+
+    /// `sim.push` at the control step starting at trial time `t`: sets (or clears) the force
+    /// on the torso, or kicks its horizontal velocity.
+    fn push(&mut self, t: f64) {
+        let Some(p) = self.cfg.push.clone() else {
+            return;
+        };
+        let step = p.step(t, self.cfg.control_dt_s);
+        if step == PushStep::Start {
+            self.push_heading = match p.heading_rad() {
+                Some(h) => h,
+                None => self.condition_rng.random_range(0.0..std::f64::consts::TAU),
+            };
+        }
+        let (c, s) = (self.push_heading.cos(), self.push_heading.sin());
+        let torso = self.lay.torso_body;
+        match (step, p.force_n, p.velocity_m_s) {
+            (PushStep::None, ..) => self.data.xfrc_applied_mut()[torso] = [0.0; 6],
+            (_, Some(f), _) => {
+                self.data.xfrc_applied_mut()[torso] = [f * c, f * s, 0.0, 0.0, 0.0, 0.0]
+            }
+            (PushStep::Start, None, Some(v)) => {
+                let d = self.lay.root_dof;
+                let qvel = self.data.qvel_mut();
+                qvel[d] += v * c;
+                qvel[d + 1] += v * s;
+            }
+            _ => {}
+        }
     }
 
     fn end_with_fault(&mut self, mut res: TrialResult, reason: String) -> TrialResult {
@@ -713,6 +762,7 @@ impl Simulator {
             faults: self.faults,
             tip_resets: self.tip_resets,
             sensor_rng: self.sensor_rng.clone(),
+            condition_rng: self.condition_rng.clone(),
         }
     }
 
@@ -798,6 +848,7 @@ impl Simulator {
         self.faults = s.faults;
         self.tip_resets = s.tip_resets;
         self.sensor_rng = s.sensor_rng.clone();
+        self.condition_rng = s.condition_rng.clone();
         Ok(())
     }
 }

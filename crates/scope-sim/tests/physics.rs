@@ -589,3 +589,81 @@ fn reset_mode_trials_repeat_and_equal_a_fresh_simulators_first() {
     );
     assert_ne!(c.run_trial(&mut HistoryReader), first);
 }
+
+fn pushed(force_n: f64, direction: scope_sim::PushDirection) -> SimConfig {
+    SimConfig {
+        mode: TrialMode::Reset,
+        push: Some(scope_sim::Push {
+            force_n: Some(force_n),
+            velocity_m_s: None,
+            duration_s: 0.2,
+            first_s: 2.0,
+            every_s: Some(4.0),
+            direction,
+        }),
+        ..SimConfig::default()
+    }
+}
+
+#[test]
+fn a_sideways_push_moves_the_torso_sideways_and_a_kick_changes_the_trial() {
+    let lateral = |cfg: SimConfig| {
+        let mut s = sim(cfg);
+        let mut trace = Vec::new();
+        let r = s.run_trial_traced(&mut tripod_gait(), &mut trace);
+        let y: Vec<f64> = trace.iter().map(|t| t.body_pos[1]).collect();
+        (r, y)
+    };
+    let (calm, y_calm) = lateral(SimConfig {
+        mode: TrialMode::Reset,
+        ..SimConfig::default()
+    });
+    let (hit, y_hit) = lateral(pushed(400.0, scope_sim::PushDirection::Degrees(90.0)));
+    assert_eq!(hit.fault, None);
+    // The same trajectory until the push at 2 s (control step 63), then pushed towards +y
+    // (friction 12 holds the feet, so by millimetres at 400 N for 0.2 s).
+    assert_eq!(y_hit[..63], y_calm[..63]);
+    let shift = |k: usize| y_hit[k] - y_calm[k];
+    assert!(
+        shift(63) > 0.0 && shift(66) > 0.005,
+        "{} {}",
+        shift(63),
+        shift(66)
+    );
+    assert_ne!(hit.distance_m, calm.distance_m);
+    // A push of 0 N is no push.
+    let (zero, _) = lateral(pushed(0.0, scope_sim::PushDirection::Degrees(90.0)));
+    assert_eq!(zero, calm);
+    // The velocity form: a 1 m/s kick backwards at 1 s.
+    let mut kick = pushed(0.0, scope_sim::PushDirection::Degrees(180.0));
+    if let Some(p) = kick.push.as_mut() {
+        (p.force_n, p.velocity_m_s, p.first_s, p.every_s) = (None, Some(1.0), 1.0, None);
+    }
+    let (kicked, _) = lateral(kick);
+    assert_ne!(kicked.distance_m, calm.distance_m);
+}
+
+#[test]
+fn random_push_directions_are_seeded_and_resume_bit_identically() {
+    let cfg = SimConfig {
+        mode: TrialMode::Continuous,
+        ..pushed(200.0, scope_sim::PushDirection::default())
+    };
+    let run = |seed: u64, n: usize| {
+        let mut s = sim(cfg.clone());
+        s.seed_conditions(seed);
+        let r: Vec<TrialResult> = (0..n).map(|_| s.run_trial(&mut tripod_gait())).collect();
+        (r, s)
+    };
+    let (a, _) = run(7, 3);
+    assert_eq!(run(7, 3).0, a);
+    assert_ne!(run(8, 3).0, a);
+    // Continuous mode: stop after one trial, restore into a new simulator, go on.
+    let (first, s) = run(7, 1);
+    let snap: SimSnapshot =
+        serde_json::from_str(&serde_json::to_string(&s.snapshot()).unwrap()).unwrap();
+    let mut t = sim(cfg.clone());
+    t.restore(&snap).unwrap();
+    let rest: Vec<TrialResult> = (0..2).map(|_| t.run_trial(&mut tripod_gait())).collect();
+    assert_eq!([first, rest].concat(), a);
+}

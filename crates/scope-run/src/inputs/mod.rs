@@ -198,6 +198,8 @@ pub mod seeds {
     pub const NOISE_INPUTS: u64 = 2;
     /// The simulator's sensor noise.
     pub const SENSOR_NOISE: u64 = 3;
+    /// The simulator's conditions (random push directions).
+    pub const CONDITIONS: u64 = 4;
 }
 
 /// The block size k1·k2 most kinds use as their feature count, checked against X: `k1` at

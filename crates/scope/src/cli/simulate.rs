@@ -187,11 +187,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let source = Source::from_args(&args.source)?;
     let cfg = sim_config(&args, &source)?;
     let mut sim = Simulator::new(&cfg)?;
+    // A genome replays with its run's noise and conditions streams (as RunSetup seeds them).
     if let Source::Genome(_, g) = &source {
-        sim.seed_sensor_noise(scope::inputs::sub_seed(
-            g.config.run.seed,
-            scope::inputs::seeds::SENSOR_NOISE,
-        ));
+        let seed = g.config.run.seed;
+        let sub = scope::inputs::sub_seed;
+        sim.seed_sensor_noise(sub(seed, scope::inputs::seeds::SENSOR_NOISE));
+        sim.seed_conditions(sub(seed, scope::inputs::seeds::CONDITIONS));
     }
     let robot = sim.robot().clone();
     let mut ctrl = source.controller(&robot)?;
