@@ -146,6 +146,41 @@ pub struct SimConfig {
     /// config without it serialises (and hashes) as before pushes existed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub push: Option<crate::Push>,
+    /// Scales the Coulomb friction of every geom (after `friction`); default none (× 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_scale: Option<f64>,
+    /// Scales the torso's mass and inertia; default none (× 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass_scale: Option<f64>,
+    /// Scales every motor's torque limit (0.7: a weaker robot); default none (× 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_strength: Option<f64>,
+    /// Damaged legs (`[[sim.damage]]`, [`Damage`]), any number, each leg at most once.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub damage: Vec<Damage>,
+}
+
+/// What is wrong with a damaged leg.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum DamageKind {
+    /// The leg's motors give no torque: its joints are limp.
+    Unpowered,
+    /// The leg's joints are held at the angles they have when each trial starts, by their
+    /// servos without a torque limit (as a mechanical lock would hold them); the gait's
+    /// commands for them are ignored.
+    Locked,
+}
+
+/// One damaged leg: `{ leg = "RM", kind = "unpowered" | "locked" }` (the leg by its name in
+/// the robot's model: the Mantis's RP, RM, RA, LP, LM, LA).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct Damage {
+    /// The leg's name.
+    pub leg: String,
+    /// What is wrong with it.
+    pub kind: DamageKind,
 }
 
 impl Default for SimConfig {
@@ -178,6 +213,10 @@ impl Default for SimConfig {
             fault_speed_limit: 1000.0,
             fault_height_limit_m: 10.0,
             push: None,
+            friction_scale: None,
+            mass_scale: None,
+            motor_strength: None,
+            damage: Vec::new(),
         }
     }
 }
@@ -209,6 +248,31 @@ impl SimConfig {
 
     /// Checks every field; the error names the field, its value and the allowed range.
     pub fn validate(&self) -> Result<(), SimError> {
+        for (field, v, zero_ok) in [
+            ("friction_scale", self.friction_scale, false),
+            ("mass_scale", self.mass_scale, false),
+            ("motor_strength", self.motor_strength, true),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)))
+            {
+                let what = if zero_ok { ">= 0" } else { "> 0" };
+                return Err(SimError::config(
+                    field,
+                    v,
+                    format!("must be a finite factor {what} (1 = unchanged)"),
+                ));
+            }
+        }
+        for (k, d) in self.damage.iter().enumerate() {
+            if self.damage[..k].iter().any(|e| e.leg == d.leg) {
+                return Err(SimError::config(
+                    "damage.leg",
+                    format!("{:?}", d.leg),
+                    "is damaged twice: give each leg at most once",
+                ));
+            }
+        }
         if let Some(p) = &self.push {
             p.validate()?;
         }

@@ -60,7 +60,7 @@ mod sim;
 mod terrain;
 mod trace;
 
-pub use config::{ServoUpdate, SimConfig, TorqueLimit, TrialMode};
+pub use config::{Damage, DamageKind, ServoUpdate, SimConfig, TorqueLimit, TrialMode};
 pub use error::SimError;
 pub use gait::{ConstantGait, Controller, cpg_target, tripod_gait};
 pub use history::{PoseHistory, PoseSensor};

@@ -27,6 +27,7 @@ use mujoco_rs::mujoco_c::{_mjtGeomBase as mjtGeom, _mjtObjBase as mjtObj, mjtJoi
 use mujoco_rs::prelude::MjModel;
 use mujoco_rs::wrappers::mj_auxiliary::MjVfs;
 
+use crate::config::DamageKind;
 use crate::{ConstantGait, SimConfig, SimError, TorqueLimit};
 
 /// The built-in Mantis model (`assets/mantis.xml`), embedded so that the binary runs anywhere.
@@ -204,6 +205,8 @@ pub(crate) struct Layout {
     pub root_dof: usize,
     /// The torso's body id (pushes act on it).
     pub torso_body: usize,
+    /// Per motor: held at its trial-start angle (`sim.damage`, `locked`).
+    pub locked: Vec<bool>,
     /// The keyframe's joint angles, motor order.
     pub key_angles: Vec<f64>,
     /// The actuators are position servos (`biasprm[1] != 0`): ctrl is a target angle.
@@ -284,6 +287,19 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
             reason,
         })?;
     layout.robot.limits_rad = control_limits(&model, &layout, cfg)?;
+    for d in &cfg.damage {
+        if !layout.robot.legs.contains(&d.leg) {
+            return Err(SimError::config(
+                "damage.leg",
+                format!("{:?}", d.leg),
+                format!(
+                    "the robot {} has legs {}",
+                    layout.robot.model,
+                    layout.robot.legs.join(", ")
+                ),
+            ));
+        }
+    }
     apply_overrides(&mut model, &mut layout, cfg);
     if let Some((n, data)) = cfg.terrain.hfield_data() {
         write_hfield(&mut model, n, &data).map_err(terrain_err)?;
@@ -442,6 +458,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         position_servo,
         kv: vec![0.0; motors],
         torque_max: vec![f64::INFINITY; motors],
+        locked: vec![false; motors],
     })
 }
 
@@ -667,6 +684,70 @@ fn apply_overrides(model: &mut MjModel, lay: &mut Layout, cfg: &SimConfig) {
                 *m.actuator_gainprm.add(ng * a) = kv;
             }
             *m.actuator_biasprm.add(nb * a + 2) = -kv;
+        }
+        apply_conditions(m, lay, cfg, ng, nb);
+    }
+}
+
+/// The conditions of the world that edit the compiled model: friction and torso-mass factors,
+/// motor strength, damaged legs.
+///
+/// # Safety
+/// Writes plain numbers into the model's arrays, at indices of the sizes it reports, before any
+/// mjData exists for it.
+unsafe fn apply_conditions(
+    m: &mut mujoco_rs::mujoco_c::mjModel,
+    lay: &mut Layout,
+    cfg: &SimConfig,
+    ng: usize,
+    nb: usize,
+) {
+    // SAFETY: as the function's contract says.
+    unsafe {
+        if let Some(s) = cfg.friction_scale {
+            for g in 0..m.ngeom as usize {
+                *m.geom_friction.add(3 * g) *= s;
+            }
+        }
+        if let Some(s) = cfg.mass_scale {
+            let b = lay.torso_body;
+            *m.body_mass.add(b) *= s;
+            for k in 0..3 {
+                *m.body_inertia.add(3 * b + k) *= s;
+            }
+        }
+        if let Some(s) = cfg.motor_strength {
+            for (i, &a) in lay.actuator_id.iter().enumerate() {
+                lay.torque_max[i] *= s;
+                *m.actuator_forcerange.add(2 * a) *= s;
+                *m.actuator_forcerange.add(2 * a + 1) *= s;
+            }
+        }
+        let jpl = lay.robot.joints_per_leg().max(1);
+        for d in &cfg.damage {
+            let Some(leg) = lay.robot.legs.iter().position(|l| *l == d.leg) else {
+                continue;
+            };
+            for i in leg * jpl..(leg + 1) * jpl {
+                match d.kind {
+                    DamageKind::Unpowered => {
+                        // No gain, no bias: the actuator's force is 0 whatever its command.
+                        let a = lay.actuator_id[i];
+                        *m.actuator_gainprm.add(ng * a) = 0.0;
+                        *m.actuator_biasprm.add(nb * a + 1) = 0.0;
+                        *m.actuator_biasprm.add(nb * a + 2) = 0.0;
+                        lay.kv[i] = 0.0;
+                    }
+                    DamageKind::Locked => {
+                        // Held as a mechanical lock would hold it: by a servo without a torque
+                        // limit (a limited one gives way under the robot's weight).
+                        let a = lay.actuator_id[i];
+                        *m.actuator_forcelimited.add(a) = false;
+                        lay.torque_max[i] = f64::INFINITY;
+                        lay.locked[i] = true;
+                    }
+                }
+            }
         }
     }
 }

@@ -132,6 +132,8 @@ pub struct Simulator {
     condition_rng: ChaCha8Rng,
     /// The heading (rad) of the push in progress.
     push_heading: f64,
+    /// The angles the locked motors (`sim.damage`) hold during this trial.
+    lock_angles: Vec<f64>,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -240,6 +242,7 @@ impl Simulator {
             sensor_rng: default_noise_rng(),
             condition_rng: default_noise_rng(),
             push_heading: 0.0,
+            lock_angles: Vec::new(),
         };
         sim.history.clear();
         sim.reset_to_keyframe(0.0);
@@ -485,6 +488,11 @@ impl Simulator {
         let lay = &self.lay;
         let c = self.data.ctrl_mut();
         for i in 0..q.len() {
+            if lay.kv[i] == 0.0 {
+                // An unpowered motor (`sim.damage`): no gain, and no command either.
+                c[lay.actuator_id[i]] = 0.0;
+                continue;
+            }
             let tgt = if sliced {
                 start[i] + frac * (targets[i] - start[i])
             } else {
@@ -573,6 +581,17 @@ impl Simulator {
             fault: None,
             tip_reset,
         };
+        if self.lay.locked.iter().any(|&l| l) {
+            // Locked joints hold the angles they start the trial with.
+            let mut lock = vec![0.0; self.lay.qpos_adr.len()];
+            read_angles(&self.data, &self.lay, &mut lock);
+            for (i, &l) in self.lay.locked.iter().enumerate() {
+                if l {
+                    self.targets[i] = lock[i];
+                }
+            }
+            self.lock_angles = lock;
+        }
         let cycle = self.cfg.cycle_steps();
         let read = self.cfg.read_steps;
         let rate = self.cfg.rate_limit_deg.to_radians();
@@ -586,6 +605,11 @@ impl Simulator {
                 let start = &self.start;
                 let tg = &mut self.cpg;
                 for i in 0..tg.len() {
+                    if self.lay.locked[i] {
+                        // A locked joint ignores the gait (no command, so no clamp).
+                        tg[i] = self.lock_angles[i];
+                        continue;
+                    }
                     let raw = cpg_target(&self.params, i, f_hz, t);
                     let r = raw.clamp(start[i] - rate, start[i] + rate);
                     if r != raw {

@@ -667,3 +667,110 @@ fn random_push_directions_are_seeded_and_resume_bit_identically() {
     let rest: Vec<TrialResult> = (0..2).map(|_| t.run_trial(&mut tripod_gait())).collect();
     assert_eq!([first, rest].concat(), a);
 }
+
+fn reset_cfg() -> SimConfig {
+    SimConfig {
+        mode: TrialMode::Reset,
+        ..SimConfig::default()
+    }
+}
+
+fn tripod_trial(cfg: SimConfig) -> (TrialResult, Vec<scope_sim::TraceRow>) {
+    let mut trace = Vec::new();
+    let r = sim(cfg).run_trial_traced(&mut tripod_gait(), &mut trace);
+    (r, trace)
+}
+
+#[test]
+fn scale_factors_of_one_change_nothing_and_others_change_the_walk() {
+    let (base, _) = tripod_trial(reset_cfg());
+    /// Sets one factor of a config.
+    type SetFactor = fn(&mut SimConfig, f64);
+    let with = |f: SetFactor, v: f64| {
+        let mut c = reset_cfg();
+        f(&mut c, v);
+        tripod_trial(c).0
+    };
+    let factors: [(&str, SetFactor); 3] = [
+        ("friction_scale", |c, v| c.friction_scale = Some(v)),
+        ("mass_scale", |c, v| c.mass_scale = Some(v)),
+        ("motor_strength", |c, v| c.motor_strength = Some(v)),
+    ];
+    for (name, f) in factors {
+        assert_eq!(with(f, 1.0), base, "{name} = 1");
+        let other = with(f, if name == "mass_scale" { 1.5 } else { 0.3 });
+        assert_eq!(other.fault, None, "{name}");
+        assert_ne!(other.distance_m, base.distance_m, "{name}");
+    }
+    // A robot at a tenth of its strength barely walks.
+    assert!(with(factors[2].1, 0.1).distance_m < 0.5 * base.distance_m);
+    for (name, f) in factors {
+        let mut c = reset_cfg();
+        f(&mut c, -1.0);
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(msg.contains(&format!("sim.{name} = -1")), "{msg}");
+    }
+}
+
+#[test]
+fn damaged_legs_go_limp_or_hold_still_and_bad_legs_are_named() {
+    let damaged = |kind: scope_sim::DamageKind, legs: &[&str]| {
+        let mut c = reset_cfg();
+        c.damage = legs
+            .iter()
+            .map(|l| scope_sim::Damage {
+                leg: l.to_string(),
+                kind,
+            })
+            .collect();
+        tripod_trial(c)
+    };
+    let (base, base_trace) = tripod_trial(reset_cfg());
+    // RM is the Mantis's leg 1: motors 3, 4, 5 (coxa, femur, tibia). After the first second
+    // (the keyframe settling onto the ground).
+    let range = |trace: &[scope_sim::TraceRow], m: usize| {
+        let q = trace.iter().skip(32).map(|t| t.q[m]);
+        q.clone().fold(f64::MIN, f64::max) - q.fold(f64::MAX, f64::min)
+    };
+    let (locked, trace) = damaged(scope_sim::DamageKind::Locked, &["RM"]);
+    assert_eq!(locked.fault, None);
+    // A locked joint wobbles by a few degrees under the other legs' impacts (its servo holds
+    // it once per control step), far less than it swings when walking.
+    for m in 3..6 {
+        let held = range(&trace, m);
+        assert!(held < 0.06, "locked motor {m} moved {held} rad");
+    }
+    let swing = range(&base_trace, 3);
+    assert!(
+        range(&trace, 3) < 0.25 * swing,
+        "the healthy coxa swings {swing} rad"
+    );
+    assert!(range(&trace, 0) > 0.1, "the other legs still walk");
+    assert_ne!(locked.distance_m, base.distance_m);
+    let (limp, _) = damaged(scope_sim::DamageKind::Unpowered, &["RM", "LM"]);
+    assert_eq!(limp.fault, None);
+    assert_ne!(limp.distance_m, base.distance_m);
+    // With every leg unpowered the robot goes nowhere.
+    let all = ["RP", "RM", "RA", "LP", "LM", "LA"];
+    let (dead, _) = damaged(scope_sim::DamageKind::Unpowered, &all);
+    assert!(dead.distance_m < 0.2, "{dead:?}");
+    // A leg the robot does not have, and a leg given twice.
+    let mut c = reset_cfg();
+    c.damage = vec![scope_sim::Damage {
+        leg: "XX".into(),
+        kind: scope_sim::DamageKind::Locked,
+    }];
+    let msg = Simulator::new(&c).err().unwrap().to_string();
+    assert!(
+        msg.contains("sim.damage.leg = \"XX\"") && msg.contains("RP, RM"),
+        "{msg}"
+    );
+    c.damage = vec![
+        scope_sim::Damage {
+            leg: "RM".into(),
+            kind: scope_sim::DamageKind::Locked,
+        };
+        2
+    ];
+    assert!(c.validate().unwrap_err().to_string().contains("twice"));
+}
