@@ -183,3 +183,56 @@ fn a_bad_arm_config_is_said_once() {
         assert_eq!(err.matches(needle).count(), 1, "said twice: {err}");
     }
 }
+
+/// `scope experiment run --arms`: a stage of an experiment runs only the named arms, into the
+/// folders and with the seeds the whole experiment gives them; an unknown arm writes nothing.
+#[test]
+fn experiment_run_with_arms_runs_a_stage_of_the_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("e.toml");
+    std::fs::write(
+        &file,
+        "[experiment]\npreset = \"quick\"\nruns = 2\nseed_base = 40\ngenerations = 1\n\n\
+         [[arm]]\nname = \"a\"\nconfig = { ga = { population = 10, tournament = 4 }, \
+         sim = { trial_steps = 40 } }\n\n\
+         [[arm]]\nname = \"b\"\nconfig = { run = { method = \"open-loop\" }, \
+         ga = { population = 10, tournament = 4 }, sim = { trial_steps = 40 } }\n",
+    )
+    .unwrap();
+    let out = dir.path().join("tree");
+    let (o, f) = (out.to_str().unwrap(), file.to_str().unwrap());
+    let (code, _, err) = scope(&[
+        "experiment",
+        "run",
+        f,
+        "--out",
+        o,
+        "--arms",
+        "nope",
+        "--no-report",
+    ]);
+    assert_one_line_error(code, &err, &["--arms", "nope", "a, b"]);
+    assert!(!out.exists(), "an unknown arm wrote {}", out.display());
+    let (code, _, err) = scope(&[
+        "experiment",
+        "run",
+        f,
+        "--out",
+        o,
+        "--arms",
+        "b",
+        "--no-report",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let seed = |arm: &str, i: usize| -> Option<u64> {
+        let text =
+            std::fs::read_to_string(out.join(arm).join(format!("run-{i}/summary.json"))).ok()?;
+        serde_json::from_str::<serde_json::Value>(&text).ok()?["seed"].as_u64()
+    };
+    assert_eq!((seed("b", 0), seed("b", 1)), (Some(40), Some(41)));
+    assert_eq!(seed("a", 0), None, "arm a was not asked for");
+    // The next stage fills in the rest of the same tree.
+    let (code, _, err) = scope(&["experiment", "run", f, "--out", o, "--no-report"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!((seed("a", 0), seed("a", 1)), (Some(40), Some(41)));
+}

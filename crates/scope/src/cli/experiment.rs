@@ -58,6 +58,10 @@ pub struct RunArgs {
     /// Do not write the report at the end.
     #[arg(long)]
     pub no_report: bool,
+    /// Run only these arms (comma-separated), into the same tree with the same seeds: a stage
+    /// of a larger experiment. The tree records the whole experiment.
+    #[arg(long, value_delimiter = ',')]
+    pub arms: Vec<String>,
 }
 
 /// Arguments of `scope experiment show`.
@@ -122,13 +126,30 @@ fn show(a: ShowArgs) -> anyhow::Result<()> {
 }
 
 fn run_local(a: RunArgs) -> anyhow::Result<()> {
-    let plan = a.plan.plan()?;
+    let mut plan = a.plan.plan()?;
     let jobs = match a.jobs {
         Some(0) => anyhow::bail!("--jobs = 0: must be at least 1"),
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
+    for name in &a.arms {
+        if plan.arm(name).is_none() {
+            anyhow::bail!(
+                "--arms: no arm {name:?} in the experiment (its arms: {})",
+                plan.arms
+                    .iter()
+                    .map(|x| x.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
     experiment::prepare(&plan, &a.out)?;
+    if !a.arms.is_empty() {
+        // After `prepare`, which records the whole experiment: the other arms' runs keep their
+        // folders and seeds for a later stage.
+        plan.arms.retain(|x| a.arms.contains(&x.name));
+    }
     let runs = plan.arms.len() * plan.runs;
     let bars = Bars::new(plan.evaluations_total(), runs);
     eprintln!(
