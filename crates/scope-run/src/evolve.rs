@@ -21,7 +21,7 @@ use scope_evo::{AnyOptimizer, Evaluation, Optimizer};
 use crate::Interrupted;
 use crate::config::Config;
 use crate::error::io_err;
-use crate::eval::{Eval, Evaluator};
+use crate::eval::Evaluator;
 use crate::io::write_atomic;
 use crate::run_folder::{Checkpoint, EvaluationsCsv, RunFolder, read_summary};
 use crate::setup::RunSetup;
@@ -90,49 +90,6 @@ impl Outcome {
         match self {
             Outcome::Finished(s) | Outcome::AlreadyFinished(s) => s,
         }
-    }
-}
-
-/// Sees every batch after it was told, in order: the CSV rows and the caller's observer are
-/// two of these. An error stops the run (a failed write must not go unnoticed).
-pub trait BatchObserver {
-    /// Batch `generation` of `genomes` scored `evals`; `info` has the run's totals after it.
-    fn on_batch(
-        &mut self,
-        generation: u64,
-        genomes: &[Vec<f64>],
-        evals: &[Eval],
-        info: &BatchInfo,
-    ) -> Result<(), EvolveError>;
-}
-
-impl BatchObserver for EvaluationsCsv {
-    fn on_batch(
-        &mut self,
-        generation: u64,
-        _genomes: &[Vec<f64>],
-        evals: &[Eval],
-        info: &BatchInfo,
-    ) -> Result<(), EvolveError> {
-        self.write_batch(generation, evals, info.evaluations - evals.len() as u64 + 1)
-    }
-}
-
-/// The caller's observer of [`RunOptions::observer`].
-struct Callback<'a, 'b>(&'a mut Option<&'b mut dyn FnMut(&BatchInfo)>);
-
-impl BatchObserver for Callback<'_, '_> {
-    fn on_batch(
-        &mut self,
-        _: u64,
-        _: &[Vec<f64>],
-        _: &[Eval],
-        info: &BatchInfo,
-    ) -> Result<(), EvolveError> {
-        if let Some(f) = self.0.as_mut() {
-            f(info);
-        }
-        Ok(())
     }
 }
 
@@ -325,7 +282,6 @@ fn evolve_loop(
     let cfg = &setup.effective;
     let generations = setup.generations();
     let ga_err = |e: scope_evo::EvoError| EvolveError::Ga(e.to_string());
-    let mut callback = Callback(&mut opts.observer);
     // A run resumed from a checkpoint taken at the end (or by a signal) may already be done.
     while !st.opt.is_initialised() || st.opt.generation() < generations {
         let t0 = Instant::now();
@@ -350,11 +306,15 @@ fn evolve_loop(
             batch_mean: st.stats.last_mean,
             best_so_far: st.stats.best_so_far,
         };
-        st.csv
-            .on_batch(batch.generation, &batch.genomes, &evals, &info)?;
+        // The observers: the CSV rows of the batch (its first evaluation is the run's
+        // `evaluations − len + 1`-th), then the caller's (a progress bar, the queue's totals).
+        let first = st.stats.evaluations - evals.len() as u64 + 1;
+        st.csv.write_batch(batch.generation, &evals, first)?;
         // Wall time spent evaluating and recording, not in the caller's observer.
         st.stats.wall_s += t0.elapsed().as_secs_f64();
-        callback.on_batch(batch.generation, &batch.genomes, &evals, &info)?;
+        if let Some(observe) = opts.observer.as_mut() {
+            observe(&info);
+        }
         let signal = opts.stop.load(Ordering::SeqCst);
         let done = generation >= generations;
         if signal != 0 && !done {

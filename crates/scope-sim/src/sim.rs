@@ -676,7 +676,8 @@ impl Simulator {
     /// `sim.push` at the control step starting at trial time `t`: sets (or clears) the force
     /// on the torso, or kicks its horizontal velocity.
     fn push(&mut self, t: f64) {
-        let Some(p) = self.cfg.push.clone() else {
+        // Borrowed, not cloned: this runs every control step of a pushed trial.
+        let Some(p) = &self.cfg.push else {
             return;
         };
         let step = p.step(t, self.cfg.control_dt_s);

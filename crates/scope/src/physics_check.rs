@@ -212,8 +212,10 @@ impl Quantiles {
             for x in r.iter_mut() {
                 *x = d[rng.random_range(0..d.len())];
             }
+            // One sort per resample for all five quantiles.
+            r.sort_by(f64::total_cmp);
             for (k, p) in [0.10, 0.25, 0.50, 0.75, 0.90].into_iter().enumerate() {
-                stats[k].push(crate::stats::quantile(&r, p).unwrap_or(f64::NAN));
+                stats[k].push(crate::stats::quantile_sorted(&r, p));
             }
             stats[5].push(r.iter().sum::<f64>() / r.len() as f64);
         }
