@@ -158,6 +158,19 @@ pub struct SimConfig {
     /// Damaged legs (`[[sim.damage]]`, [`Damage`]), any number, each leg at most once.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub damage: Vec<Damage>,
+    /// Sensor latency: the frame the policy gets at the end of a cycle's read steps holds the
+    /// joint angles measured this many control steps earlier (velocities and accelerations
+    /// differenced from those delayed readings). Default 0 (none; serialised only when set).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub latency_steps: usize,
+    /// Ranges instead of values, drawn for each trial (`[sim.randomize]`,
+    /// [`crate::Randomize`]); reset mode only. Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<crate::Randomize>,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 /// What is wrong with a damaged leg.
@@ -170,17 +183,37 @@ pub enum DamageKind {
     /// servos without a torque limit (as a mechanical lock would hold them); the gait's
     /// commands for them are ignored.
     Locked,
+    /// The leg is gone: every body from its first joint to its foot weighs nothing (1e-9 of
+    /// its mass) and none of its geoms touches anything or is drawn. Its joints are held at
+    /// their trial-start angles (as `locked`), so the pose sensor reads a still leg.
+    Missing,
+    /// The leg's last link (the body that carries the foot) is `fraction` of its length: the
+    /// foot and every geom of that body are moved to `fraction` of their distance from its
+    /// joint, the geoms shortened along that direction, and the body's mass scaled by
+    /// `fraction` (its inertia by `fraction`³).
+    Shortened,
 }
 
-/// One damaged leg: `{ leg = "RM", kind = "unpowered" | "locked" }` (the leg by its name in
-/// the robot's model: the Mantis's RP, RM, RA, LP, LM, LA).
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
+/// One damaged leg: `{ leg = "RM", kind = "unpowered" | "locked" | "missing" | "shortened" }`
+/// (the leg by its name in the robot's model: the Mantis's RP, RM, RA, LP, LM, LA), with
+/// `fraction` for `shortened` (default 0.5).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Damage {
     /// The leg's name.
     pub leg: String,
     /// What is wrong with it.
     pub kind: DamageKind,
+    /// For `shortened`: the fraction of the last link's length left, in (0, 1]; default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fraction: Option<f64>,
+}
+
+impl Damage {
+    /// The fraction of the last link's length a `shortened` leg keeps (0.5 unless given).
+    pub fn shortened_fraction(&self) -> f64 {
+        self.fraction.unwrap_or(0.5)
+    }
 }
 
 impl Default for SimConfig {
@@ -217,6 +250,8 @@ impl Default for SimConfig {
             mass_scale: None,
             motor_strength: None,
             damage: Vec::new(),
+            latency_steps: 0,
+            randomize: None,
         }
     }
 }
@@ -265,6 +300,29 @@ impl SimConfig {
             }
         }
         for (k, d) in self.damage.iter().enumerate() {
+            match (d.kind, d.fraction) {
+                (DamageKind::Shortened, Some(f)) if !(f.is_finite() && f > 0.0 && f <= 1.0) => {
+                    return Err(SimError::config(
+                        "damage.fraction",
+                        f,
+                        format!(
+                            "leg {}: must be in (0, 1] (the share of the last link's length left)",
+                            d.leg
+                        ),
+                    ));
+                }
+                (DamageKind::Shortened, _) | (_, None) => {}
+                (kind, Some(f)) => {
+                    return Err(SimError::config(
+                        "damage.fraction",
+                        f,
+                        format!(
+                            "leg {}: only a \"shortened\" leg has a fraction, not {kind:?}",
+                            d.leg
+                        ),
+                    ));
+                }
+            }
             if self.damage[..k].iter().any(|e| e.leg == d.leg) {
                 return Err(SimError::config(
                     "damage.leg",
@@ -275,6 +333,16 @@ impl SimConfig {
         }
         if let Some(p) = &self.push {
             p.validate()?;
+        }
+        if self.latency_steps > 10_000 {
+            return Err(SimError::config(
+                "latency_steps",
+                self.latency_steps,
+                "must be in 0..=10000 control steps",
+            ));
+        }
+        if let Some(r) = &self.randomize {
+            r.validate(self)?;
         }
         positive("control_dt_s", self.control_dt_s)?;
         if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {

@@ -56,6 +56,7 @@ mod gait;
 mod history;
 mod model;
 mod push;
+mod randomize;
 mod sim;
 mod terrain;
 mod trace;
@@ -68,8 +69,12 @@ pub use model::{
     BUILTIN_MODEL_XML, BUILTIN_MODELS, RobotLayout, TORSO_BODY, builtin_model, builtin_model_names,
 };
 pub use push::{Push, PushDirection};
+pub use randomize::Randomize;
 pub use sim::{SimSnapshot, Simulator, TrialResult, silence_mujoco_log};
-pub use terrain::{TERRAIN_HALF_EXTENT_M, TERRAIN_PERIOD_M, Terrain};
+pub use terrain::{
+    LEVELLED_KINDS, ROUGH_M_PER_LEVEL, SLOPE_DEG_PER_LEVEL, STEP_M_PER_LEVEL,
+    TERRAIN_HALF_EXTENT_M, TERRAIN_LEVELS, TERRAIN_PERIOD_M, Terrain,
+};
 pub use trace::{Trace, TraceError, TraceRow, read_trace_csv, trace_header, write_trace_csv};
 
 /// Re-export of the MuJoCo binding, for users who need more than this crate offers.

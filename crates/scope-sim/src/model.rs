@@ -738,7 +738,7 @@ unsafe fn apply_conditions(
                         *m.actuator_biasprm.add(nb * a + 2) = 0.0;
                         lay.kv[i] = 0.0;
                     }
-                    DamageKind::Locked => {
+                    DamageKind::Locked | DamageKind::Missing => {
                         // Held as a mechanical lock would hold it: by a servo without a torque
                         // limit (a limited one gives way under the robot's weight).
                         let a = lay.actuator_id[i];
@@ -746,8 +746,143 @@ unsafe fn apply_conditions(
                         lay.torque_max[i] = f64::INFINITY;
                         lay.locked[i] = true;
                     }
+                    DamageKind::Shortened => {}
                 }
+            }
+            match d.kind {
+                DamageKind::Missing => remove_leg(m, lay, leg),
+                DamageKind::Shortened => shorten_leg(m, lay, leg, d.shortened_fraction()),
+                _ => {}
             }
         }
     }
+}
+
+/// The bodies of leg `leg`: the body of its first joint and every body below it.
+///
+/// # Safety
+/// `m` is a valid compiled model.
+unsafe fn leg_bodies(m: &mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: usize) -> Vec<usize> {
+    let jpl = lay.robot.joints_per_leg().max(1);
+    // SAFETY: ids within the model's counts.
+    unsafe {
+        let root = *m.jnt_bodyid.add(lay.joint_id[leg * jpl]) as usize;
+        (0..m.nbody as usize)
+            .filter(|&b| {
+                let mut x = b;
+                while x != 0 {
+                    if x == root {
+                        return true;
+                    }
+                    x = *m.body_parentid.add(x) as usize;
+                }
+                false
+            })
+            .collect()
+    }
+}
+
+/// `missing`: the leg's bodies weigh (almost) nothing and its geoms neither collide nor show.
+/// The joints' armature keeps the mass matrix positive definite without the links' mass.
+///
+/// # Safety
+/// As [`apply_conditions`].
+unsafe fn remove_leg(m: &mut mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: usize) {
+    // SAFETY: as the function's contract says.
+    unsafe {
+        let bodies = leg_bodies(m, lay, leg);
+        for &b in &bodies {
+            *m.body_mass.add(b) *= 1e-9;
+            for k in 0..3 {
+                *m.body_inertia.add(3 * b + k) *= 1e-9;
+            }
+        }
+        for g in 0..m.ngeom as usize {
+            if bodies.contains(&(*m.geom_bodyid.add(g) as usize)) {
+                *m.geom_contype.add(g) = 0;
+                *m.geom_conaffinity.add(g) = 0;
+                *m.geom_rgba.add(4 * g + 3) = 0.0;
+            }
+        }
+    }
+}
+
+/// `shortened`: the body carrying the foot is `f` of its length (see [`DamageKind::Shortened`]).
+///
+/// # Safety
+/// As [`apply_conditions`].
+unsafe fn shorten_leg(m: &mut mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: usize, f: f64) {
+    // SAFETY: as the function's contract says.
+    unsafe {
+        let foot = lay.foot_geom[leg];
+        let b = *m.geom_bodyid.add(foot) as usize;
+        *m.body_mass.add(b) *= f;
+        for k in 0..3 {
+            *m.body_inertia.add(3 * b + k) *= f * f * f;
+            *m.body_ipos.add(3 * b + k) *= f;
+        }
+        for g in 0..m.ngeom as usize {
+            if *m.geom_bodyid.add(g) as usize != b {
+                continue;
+            }
+            let pos = [0, 1, 2].map(|k| *m.geom_pos.add(3 * g + k));
+            for k in 0..3 {
+                *m.geom_pos.add(3 * g + k) = f * pos[k];
+            }
+            if g == foot {
+                continue;
+            }
+            // The geom's own axis most along the joint-to-geom direction is its length.
+            let q = [0, 1, 2, 3].map(|k| *m.geom_quat.add(4 * g + k));
+            let local = rotate_inverse(q, pos);
+            let axis = (0..3)
+                .max_by(|&i, &j| local[i].abs().total_cmp(&local[j].abs()))
+                .unwrap_or(0);
+            let size = m.geom_size.add(3 * g);
+            let t = *m.geom_type.add(g);
+            if t == mjtGeom::mjGEOM_BOX as i32 {
+                *size.add(axis) *= f;
+            } else if (t == mjtGeom::mjGEOM_CAPSULE as i32 || t == mjtGeom::mjGEOM_CYLINDER as i32)
+                && axis == 2
+            {
+                *size.add(1) *= f;
+            }
+            // The bounding sphere and box the collision phases use.
+            let sz = [0, 1, 2].map(|k| *size.add(k));
+            let (rb, half) = if t == mjtGeom::mjGEOM_BOX as i32 {
+                ((sz[0] * sz[0] + sz[1] * sz[1] + sz[2] * sz[2]).sqrt(), sz)
+            } else if t == mjtGeom::mjGEOM_CAPSULE as i32 {
+                (sz[0] + sz[1], [sz[0], sz[0], sz[0] + sz[1]])
+            } else if t == mjtGeom::mjGEOM_CYLINDER as i32 {
+                (
+                    (sz[0] * sz[0] + sz[1] * sz[1]).sqrt(),
+                    [sz[0], sz[0], sz[1]],
+                )
+            } else {
+                continue;
+            };
+            *m.geom_rbound.add(g) = rb;
+            for k in 0..3 {
+                *m.geom_aabb.add(6 * g + k) = 0.0;
+                *m.geom_aabb.add(6 * g + 3 + k) = half[k];
+            }
+        }
+    }
+}
+
+/// `v` rotated by the inverse of the unit quaternion `q` (w, x, y, z).
+fn rotate_inverse(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let (w, x, y, z) = (q[0], -q[1], -q[2], -q[3]);
+    // v' = v + 2w(u × v) + 2u × (u × v), u = (x, y, z).
+    let u = [x, y, z];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let t = cross(u, v);
+    let t2 = cross(u, t);
+    [0, 1, 2].map(|k| v[k] + 2.0 * w * t[k] + 2.0 * t2[k])
 }

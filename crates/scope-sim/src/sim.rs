@@ -4,7 +4,7 @@ use std::sync::Once;
 
 use mujoco_rs::mujoco_c::{mjtState, mjtWarning};
 use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel};
-use rand::{Rng, SeedableRng};
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -75,9 +75,13 @@ pub struct SimSnapshot {
     /// The sensor-noise stream (where it is in its sequence).
     #[serde(default = "default_noise_rng")]
     pub sensor_rng: ChaCha8Rng,
-    /// The conditions' stream (random push directions), where it is in its sequence.
+    /// The conditions' stream (random push directions, randomised worlds), where it is in its
+    /// sequence.
     #[serde(default = "default_noise_rng")]
     pub condition_rng: ChaCha8Rng,
+    /// With `sim.latency_steps`: the last readings (sensor clock, joint angles), oldest first.
+    #[serde(default, skip_serializing_if = "std::collections::VecDeque::is_empty")]
+    pub delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
 }
 
 fn default_noise_rng() -> ChaCha8Rng {
@@ -101,7 +105,11 @@ fn default_noise_rng() -> ChaCha8Rng {
 /// `Send`; runs in parallel use one simulator each. Same config and same controller outputs give
 /// bit-identical trials.
 pub struct Simulator {
+    /// The world of the trial in force: the config, or with `sim.randomize` the world drawn
+    /// for the current trial (whose config is then `base`).
     cfg: SimConfig,
+    /// With `sim.randomize`: the config as given.
+    base: Option<Box<SimConfig>>,
     data: MjData<Box<MjModel>>,
     lay: Layout,
     substeps: usize,
@@ -134,6 +142,8 @@ pub struct Simulator {
     push_heading: f64,
     /// The angles the locked motors (`sim.damage`) hold during this trial.
     lock_angles: Vec<f64>,
+    /// `sim.latency_steps`: the last `latency_steps + 1` readings (sensor clock, angles).
+    delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -199,6 +209,19 @@ impl Simulator {
     pub fn new(cfg: &SimConfig) -> Result<Self, SimError> {
         cfg.validate()?;
         silence_mujoco_log();
+        let mut sim = Simulator::build(cfg)?;
+        if let Some(r) = &cfg.randomize {
+            // Until the first trial draws its world: the config's own, without the ranges.
+            let world = r.draw(cfg, &sim.lay.robot.legs, 0);
+            let mut s = Simulator::build(&world)?;
+            s.base = Some(Box::new(cfg.clone()));
+            sim = s;
+        }
+        Ok(sim)
+    }
+
+    /// A simulator of exactly `cfg` (no draws), in its keyframe pose.
+    fn build(cfg: &SimConfig) -> Result<Self, SimError> {
         let (model, lay) = {
             // The MJCF parser and compiler use process-wide state in some MuJoCo versions;
             // loading one model at a time costs a few ms per simulator and rules that out.
@@ -216,6 +239,7 @@ impl Simulator {
         let lay_reset_when_tipped = lay.robot.reset_when_tipped;
         let mut sim = Simulator {
             cfg: cfg.clone(),
+            base: None,
             data,
             substeps: cfg.substeps(),
             history: PoseHistory::new(
@@ -243,6 +267,7 @@ impl Simulator {
             condition_rng: default_noise_rng(),
             push_heading: 0.0,
             lock_angles: Vec::new(),
+            delayed: std::collections::VecDeque::new(),
         };
         sim.history.clear();
         sim.reset_to_keyframe(0.0);
@@ -250,7 +275,51 @@ impl Simulator {
             sim.spawn_lift_m = sim.spawn_lift();
             sim.reset_to_keyframe(0.0);
         }
+        sim.fill_delay();
         Ok(sim)
+    }
+
+    /// With `sim.latency_steps = L`: the readings of the last L control steps, as if the robot
+    /// had stood still in its current pose (at the start, and at every reset-mode trial).
+    fn fill_delay(&mut self) {
+        self.delayed.clear();
+        let l = self.cfg.latency_steps;
+        if l == 0 {
+            return;
+        }
+        let mut q = vec![0.0; self.lay.qpos_adr.len()];
+        read_angles(&self.data, &self.lay, &mut q);
+        for k in (1..=l).rev() {
+            self.delayed
+                .push_back((self.clock_s - k as f64 * self.cfg.control_dt_s, q.clone()));
+        }
+    }
+
+    /// With `sim.randomize`, at the start of a trial: draws the trial's world from the
+    /// conditions' stream and rebuilds the model when it differs from the one in force.
+    fn draw_world(&mut self) -> Result<(), SimError> {
+        let Some(base) = self.base.take() else {
+            return Ok(());
+        };
+        let seed = self.condition_rng.next_u64();
+        let world = match &base.randomize {
+            Some(r) => r.draw(&base, &self.lay.robot.legs, seed),
+            None => (*base).clone(),
+        };
+        if world != self.cfg {
+            let fresh = Simulator::build(&world)?;
+            // Only the physics and what it implies change; the streams, counters and the
+            // controller's side (history, sensor) go on.
+            self.cfg = fresh.cfg;
+            self.data = fresh.data;
+            self.lay = fresh.lay;
+            self.substeps = fresh.substeps;
+            self.limits = fresh.limits;
+            self.spawn_lift_m = fresh.spawn_lift_m;
+            self.reset_when_tipped = fresh.reset_when_tipped;
+        }
+        self.base = Some(base);
+        Ok(())
     }
 
     /// Seeds the sensor noise (`sensor_noise_rad`): a run seeds it from its own seed, so that
@@ -267,6 +336,12 @@ impl Simulator {
 
     /// The configuration in force.
     pub fn config(&self) -> &SimConfig {
+        self.base.as_deref().unwrap_or(&self.cfg)
+    }
+
+    /// The world of the current (or last) trial: [`Simulator::config`] itself, or with
+    /// `sim.randomize` the world drawn for that trial.
+    pub fn world(&self) -> &SimConfig {
         &self.cfg
     }
 
@@ -551,12 +626,27 @@ impl Simulator {
         let mut tip_reset = false;
         match self.cfg.mode {
             TrialMode::Reset => {
+                if let Err(e) = self.draw_world() {
+                    self.trials += 1;
+                    self.faults += 1;
+                    return TrialResult {
+                        distance_m: 0.0,
+                        height_min_m: 0.0,
+                        height_max_m: 0.0,
+                        tipped_over: false,
+                        rate_clamps: 0,
+                        limit_clamps: 0,
+                        fault: Some(format!("the trial's drawn world does not load: {e}")),
+                        tip_reset: false,
+                    };
+                }
                 self.reset_to_keyframe(0.0);
                 // Nothing of the previous trial reaches the controller: the history, the
                 // sensor's finite differences and its clock start over, as in a fresh simulator.
                 self.history.clear();
                 self.sensor = PoseSensor::new();
                 self.clock_s = 0.0;
+                self.fill_delay();
             }
             TrialMode::Continuous => {
                 if self.reset_when_tipped && self.up_z() < self.cfg.tip_threshold {
@@ -638,8 +728,26 @@ impl Simulator {
             if let Some(f) = fault {
                 return self.end_with_fault(res, f);
             }
+            let latency = self.cfg.latency_steps;
+            if latency > 0 {
+                // Keep the last L + 1 readings; the frame takes the oldest (L steps ago).
+                let mut q = if self.delayed.len() > latency {
+                    self.delayed.pop_front().map(|(_, q)| q).unwrap_or_default()
+                } else {
+                    vec![0.0; self.q.len()]
+                };
+                q.resize(self.q.len(), 0.0);
+                read_angles(&self.data, &self.lay, &mut q);
+                self.delayed.push_back((self.clock_s, q));
+            }
             if c == read - 1 {
-                read_angles(&self.data, &self.lay, &mut self.q);
+                let mut clock = self.clock_s;
+                if let Some((t, q)) = self.delayed.front().filter(|_| latency > 0) {
+                    clock = *t;
+                    self.q.copy_from_slice(q);
+                } else {
+                    read_angles(&self.data, &self.lay, &mut self.q);
+                }
                 let sigma = self.cfg.sensor_noise_rad;
                 if sigma > 0.0 {
                     for q in self.q.iter_mut() {
@@ -647,9 +755,9 @@ impl Simulator {
                         *q += sigma * n;
                     }
                 }
-                let frame =
-                    self.sensor
-                        .frame(self.clock_s, &self.q, self.lay.robot.joints_per_leg());
+                let frame = self
+                    .sensor
+                    .frame(clock, &self.q, self.lay.robot.joints_per_leg());
                 self.history.push_frame(&frame);
                 ctrl.gait_params(&self.history, &mut self.params);
                 if let Some(k) = self.params.iter().position(|v| !v.is_finite()) {
@@ -775,7 +883,7 @@ impl Simulator {
     pub fn snapshot(&self) -> SimSnapshot {
         let spec = mjtState::mjSTATE_INTEGRATION as u32;
         SimSnapshot {
-            config: self.cfg.clone(),
+            config: self.config().clone(),
             model_signature: self.data.model().signature(),
             physics: self.data.state(spec).to_vec(),
             history: self.history.clone(),
@@ -788,13 +896,14 @@ impl Simulator {
             tip_resets: self.tip_resets,
             sensor_rng: self.sensor_rng.clone(),
             condition_rng: self.condition_rng.clone(),
+            delayed: self.delayed.clone(),
         }
     }
 
     /// Restores a [`SimSnapshot`] of a simulator with the same model and configuration; the run
     /// then continues bit-identically.
     pub fn restore(&mut self, s: &SimSnapshot) -> Result<(), SimError> {
-        if s.config != self.cfg {
+        if s.config != *self.config() {
             return Err(SimError::Snapshot(
                 "it was taken with another [sim] configuration".into(),
             ));
@@ -810,13 +919,16 @@ impl Simulator {
     /// paired trials. With the same configuration it is [`Simulator::restore`].
     pub fn transplant(&mut self, s: &SimSnapshot) -> Result<(), SimError> {
         let spec = mjtState::mjSTATE_INTEGRATION as u32;
-        if s.model_signature != self.data.model().signature() {
+        // A randomised world is redrawn (and the robot placed) at the next trial's start: the
+        // physics state of the last drawn world is not needed, and may belong to another model.
+        let physics = self.base.is_none();
+        if physics && s.model_signature != self.data.model().signature() {
             return Err(SimError::Snapshot(
                 "it belongs to another robot model".into(),
             ));
         }
         let need = self.data.model().state_size(spec);
-        if s.physics.len() != need {
+        if physics && s.physics.len() != need {
             return Err(SimError::Snapshot(format!(
                 "physics state has {} values, the model needs {need}",
                 s.physics.len()
@@ -854,9 +966,11 @@ impl Simulator {
                 self.history.frame_cols()
             )));
         }
-        self.data
-            .set_state(&s.physics, spec)
-            .map_err(|e| SimError::Snapshot(e.to_string()))?;
+        if physics {
+            self.data
+                .set_state(&s.physics, spec)
+                .map_err(|e| SimError::Snapshot(e.to_string()))?;
+        }
         // SAFETY: plain integers in mjData's warning statistics; they only feed fault detection.
         unsafe {
             for w in self.data.ffi_mut().warning.iter_mut() {
@@ -874,6 +988,11 @@ impl Simulator {
         self.tip_resets = s.tip_resets;
         self.sensor_rng = s.sensor_rng.clone();
         self.condition_rng = s.condition_rng.clone();
+        self.delayed = s.delayed.clone();
+        // A snapshot of a build before latency existed has no readings: as at the start.
+        if self.cfg.latency_steps > 0 && self.delayed.is_empty() {
+            self.fill_delay();
+        }
         Ok(())
     }
 }

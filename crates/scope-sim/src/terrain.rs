@@ -53,10 +53,28 @@ fn d_step_depth() -> f64 {
     1.0
 }
 
-/// The ground (`[sim.terrain]`, e.g. `kind = "rough"`, `amplitude_m = 0.08`): see the module
-/// docs.
+/// Difficulty levels of the terrain kinds: `level = 0..=TERRAIN_LEVELS - 1`.
+pub const TERRAIN_LEVELS: u32 = 10;
+
+/// Rough amplitude per level, m: level L has `amplitude_m = 0.025·L` (0.225 m at level 9).
+pub const ROUGH_M_PER_LEVEL: f64 = 0.025;
+/// Slope per level, degrees: level L has `degrees = 2·L` (18° at level 9).
+pub const SLOPE_DEG_PER_LEVEL: f64 = 2.0;
+/// Step rise per level, m: level L has `height_m = 0.04·L` (0.36 m at level 9, 1 m treads).
+pub const STEP_M_PER_LEVEL: f64 = 0.04;
+
+/// The ground (`[sim.terrain]`, e.g. `kind = "rough"`, `amplitude_m = 0.08`, or
+/// `kind = "slope"`, `level = 5`): see the module docs. A `level` (0..=9) sets the kind's size
+/// from the difficulty table ([`Terrain::at_level`]); `down = true` turns a slope or steps
+/// downhill along +x. A config is read into the sizes the level stands for, so a saved config
+/// (and its hash) holds the sizes.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "lowercase",
+    deny_unknown_fields,
+    try_from = "TerrainSpec"
+)]
 pub enum Terrain {
     /// The model's own ground (a plane for the built-in robots): the paper's.
     #[default]
@@ -90,6 +108,100 @@ pub enum Terrain {
     },
 }
 
+/// `[sim.terrain]` as written: a kind with either its sizes or a difficulty level.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum TerrainSpec {
+    Flat {},
+    Rough {
+        amplitude_m: Option<f64>,
+        wavelength_m: Option<f64>,
+        seed: Option<u64>,
+        level: Option<u32>,
+    },
+    Slope {
+        degrees: Option<f64>,
+        level: Option<u32>,
+        #[serde(default)]
+        down: bool,
+    },
+    Steps {
+        height_m: Option<f64>,
+        depth_m: Option<f64>,
+        level: Option<u32>,
+        #[serde(default)]
+        down: bool,
+    },
+}
+
+/// `Some(size)` from the size field or the level, never both.
+fn size_or_level(
+    field: &str,
+    size: Option<f64>,
+    level: Option<u32>,
+    per_level: f64,
+) -> Result<Option<f64>, String> {
+    match (size, level) {
+        (Some(_), Some(_)) => Err(format!(
+            "sim.terrain: give {field} or level, not both (a level sets {field})"
+        )),
+        (_, Some(l)) if l >= TERRAIN_LEVELS => Err(format!(
+            "sim.terrain.level = {l}: must be in 0..={}",
+            TERRAIN_LEVELS - 1
+        )),
+        (_, Some(l)) => Ok(Some(per_level * l as f64)),
+        (s, None) => Ok(s),
+    }
+}
+
+impl TryFrom<TerrainSpec> for Terrain {
+    type Error = String;
+    fn try_from(t: TerrainSpec) -> Result<Terrain, String> {
+        let sign = |down: bool| if down { -1.0 } else { 1.0 };
+        Ok(match t {
+            TerrainSpec::Flat {} => Terrain::Flat,
+            TerrainSpec::Rough {
+                amplitude_m,
+                wavelength_m,
+                seed,
+                level,
+            } => match size_or_level("amplitude_m", amplitude_m, level, ROUGH_M_PER_LEVEL)? {
+                Some(a) if a == 0.0 && level.is_some() => Terrain::Flat,
+                a => Terrain::Rough {
+                    amplitude_m: a.unwrap_or_else(d_amplitude),
+                    wavelength_m: wavelength_m.unwrap_or_else(d_wavelength),
+                    seed: seed.unwrap_or_else(d_seed),
+                },
+            },
+            TerrainSpec::Slope {
+                degrees,
+                level,
+                down,
+            } => match size_or_level("degrees", degrees, level, SLOPE_DEG_PER_LEVEL)? {
+                Some(d) if d == 0.0 && level.is_some() => Terrain::Flat,
+                d => Terrain::Slope {
+                    degrees: sign(down) * d.unwrap_or_else(d_degrees),
+                },
+            },
+            TerrainSpec::Steps {
+                height_m,
+                depth_m,
+                level,
+                down,
+            } => match size_or_level("height_m", height_m, level, STEP_M_PER_LEVEL)? {
+                Some(h) if h == 0.0 && level.is_some() => Terrain::Flat,
+                h => Terrain::Steps {
+                    height_m: sign(down) * h.unwrap_or_else(d_step_height),
+                    depth_m: depth_m.unwrap_or_else(d_step_depth),
+                },
+            },
+        })
+    }
+}
+
+/// The kinds that have difficulty levels ([`Terrain::at_level`]).
+pub const LEVELLED_KINDS: [&str; 5] = ["rough", "slope", "slope-down", "steps", "steps-down"];
+
 /// One sinusoid of the rough surface: `a·sin(2π(m x + n y)/P + φ)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Wave {
@@ -122,6 +234,40 @@ impl Terrain {
                 ));
             }
         })
+    }
+
+    /// The terrain `kind` (one of [`LEVELLED_KINDS`]) at difficulty `level` (0..=9): rough
+    /// amplitude 0.025·L m, slope 2·L degrees, steps 0.04·L m high with 1 m treads; `-down`
+    /// kinds descend along +x. Level 0 is flat ground for every kind.
+    pub fn at_level(kind: &str, level: u32) -> Result<Terrain, String> {
+        if level >= TERRAIN_LEVELS {
+            return Err(format!(
+                "terrain level {level}: must be in 0..={}",
+                TERRAIN_LEVELS - 1
+            ));
+        }
+        let l = level as f64;
+        let t = match kind {
+            "rough" => Terrain::Rough {
+                amplitude_m: ROUGH_M_PER_LEVEL * l,
+                wavelength_m: d_wavelength(),
+                seed: d_seed(),
+            },
+            "slope" | "slope-down" => Terrain::Slope {
+                degrees: SLOPE_DEG_PER_LEVEL * l * if kind == "slope" { 1.0 } else { -1.0 },
+            },
+            "steps" | "steps-down" => Terrain::Steps {
+                height_m: STEP_M_PER_LEVEL * l * if kind == "steps" { 1.0 } else { -1.0 },
+                depth_m: d_step_depth(),
+            },
+            other => {
+                return Err(format!(
+                    "terrain kind {other:?}: the kinds with levels are {}",
+                    LEVELLED_KINDS.join(", ")
+                ));
+            }
+        };
+        Ok(if level == 0 { Terrain::Flat } else { t })
     }
 
     /// Flat ground (the default: a config without `[sim.terrain]` serialises, and hashes, as
@@ -556,5 +702,58 @@ mod tests {
                 .is_err()
         );
         assert!(Terrain::named("bumpy").is_err());
+    }
+
+    #[test]
+    fn levels_set_the_sizes_of_the_table_and_level_zero_is_flat() {
+        let read = |t: &str| toml::from_str::<Terrain>(t);
+        assert_eq!(
+            read("kind = \"slope\"\nlevel = 5").unwrap(),
+            Terrain::Slope { degrees: 10.0 }
+        );
+        assert_eq!(
+            read("kind = \"slope\"\nlevel = 5\ndown = true").unwrap(),
+            Terrain::Slope { degrees: -10.0 }
+        );
+        assert_eq!(
+            read("kind = \"steps\"\nlevel = 9").unwrap(),
+            Terrain::Steps {
+                height_m: 0.36,
+                depth_m: 1.0
+            }
+        );
+        let r = read("kind = \"rough\"\nlevel = 4").unwrap();
+        assert_eq!(r, Terrain::at_level("rough", 4).unwrap());
+        assert!(
+            matches!(r, Terrain::Rough { amplitude_m, .. } if (amplitude_m - 0.1).abs() < 1e-15)
+        );
+        for k in LEVELLED_KINDS {
+            assert_eq!(Terrain::at_level(k, 0).unwrap(), Terrain::Flat);
+        }
+        assert_eq!(read("kind = \"rough\"\nlevel = 0").unwrap(), Terrain::Flat);
+        // Without a level, the sizes as before.
+        assert_eq!(
+            read("kind = \"slope\"").unwrap(),
+            Terrain::Slope { degrees: 5.0 }
+        );
+        let e = read("kind = \"slope\"\nlevel = 10")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sim.terrain.level = 10: must be in 0..=9"),
+            "{e}"
+        );
+        let e = read("kind = \"steps\"\nlevel = 2\nheight_m = 0.1")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("height_m or level, not both"), "{e}");
+        assert!(read("kind = \"flat\"\nlevel = 2").is_err());
+        // The sizes are what is saved: a level reads back as its sizes.
+        let saved = toml::to_string(&Terrain::at_level("steps-down", 3).unwrap()).unwrap();
+        assert_eq!(
+            read(&saved).unwrap(),
+            Terrain::at_level("steps-down", 3).unwrap()
+        );
+        assert!(Terrain::at_level("stairs", 1).is_err());
     }
 }

@@ -721,6 +721,7 @@ fn damaged_legs_go_limp_or_hold_still_and_bad_legs_are_named() {
             .map(|l| scope_sim::Damage {
                 leg: l.to_string(),
                 kind,
+                fraction: None,
             })
             .collect();
         tripod_trial(c)
@@ -759,6 +760,7 @@ fn damaged_legs_go_limp_or_hold_still_and_bad_legs_are_named() {
     c.damage = vec![scope_sim::Damage {
         leg: "XX".into(),
         kind: scope_sim::DamageKind::Locked,
+        fraction: None,
     }];
     let msg = Simulator::new(&c).err().unwrap().to_string();
     assert!(
@@ -769,8 +771,174 @@ fn damaged_legs_go_limp_or_hold_still_and_bad_legs_are_named() {
         scope_sim::Damage {
             leg: "RM".into(),
             kind: scope_sim::DamageKind::Locked,
+            fraction: None,
         };
         2
     ];
     assert!(c.validate().unwrap_err().to_string().contains("twice"));
+}
+
+fn damage(leg: &str, kind: scope_sim::DamageKind, fraction: Option<f64>) -> scope_sim::Damage {
+    scope_sim::Damage {
+        leg: leg.into(),
+        kind,
+        fraction,
+    }
+}
+
+#[test]
+fn a_missing_leg_never_touches_the_ground_and_a_shortened_one_is_shorter() {
+    use scope_sim::DamageKind::{Missing, Shortened};
+    let (base, base_trace) = tripod_trial(reset_cfg());
+    let mut c = reset_cfg();
+    c.damage = vec![damage("RM", Missing, None)];
+    let (missing, trace) = tripod_trial(c);
+    assert_eq!(missing.fault, None);
+    // RM is leg 1: its foot touches nothing, in any step; the healthy robot's does.
+    assert!(trace.iter().all(|t| !t.contact[1]));
+    assert!(base_trace.iter().filter(|t| t.contact[1]).count() > 50);
+    assert!(trace.iter().filter(|t| t.contact[0]).count() > 50);
+    assert_ne!(missing.distance_m, base.distance_m);
+    // Cully's worst case, two opposite legs gone: it still stands up (no fault, body above
+    // the ground: the torso's half height is 0.125 m).
+    let mut c = reset_cfg();
+    c.damage = vec![damage("RM", Missing, None), damage("LM", Missing, None)];
+    let (two, _) = tripod_trial(c);
+    assert_eq!(two.fault, None);
+    assert!(two.height_min_m > 0.1, "{two:?}");
+
+    // Shortened: the foot sits at `fraction` of its distance from the last joint (points are
+    // the leg's joints root to tip, then the foot).
+    let reach = |t: &scope_sim::TraceRow, leg: usize| {
+        let (j, f) = (t.points[4 * leg + 2], t.points[4 * leg + 3]);
+        ((j[0] - f[0]).powi(2) + (j[1] - f[1]).powi(2) + (j[2] - f[2]).powi(2)).sqrt()
+    };
+    for fraction in [0.5, 0.8] {
+        let mut c = reset_cfg();
+        c.damage = vec![damage("RA", Shortened, Some(fraction))];
+        let (short, trace) = tripod_trial(c);
+        assert_eq!(short.fault, None);
+        for t in trace.iter().step_by(50) {
+            let ratio = reach(t, 2) / reach(&base_trace[0], 2);
+            assert!((ratio - fraction).abs() < 1e-9, "{ratio} vs {fraction}");
+            assert!((reach(t, 0) - reach(&base_trace[0], 0)).abs() < 1e-9);
+        }
+        assert_ne!(short.distance_m, base.distance_m);
+    }
+    // A fraction outside (0, 1], or on another kind, is named.
+    let mut c = reset_cfg();
+    c.damage = vec![damage("RA", Shortened, Some(1.5))];
+    let msg = c.validate().unwrap_err().to_string();
+    assert!(
+        msg.contains("sim.damage.fraction = 1.5") && msg.contains("RA"),
+        "{msg}"
+    );
+    c.damage = vec![damage("RA", Missing, Some(0.5))];
+    assert!(
+        c.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("only a \"shortened\"")
+    );
+}
+
+#[test]
+fn latency_hands_the_policy_the_angles_of_that_many_steps_ago() {
+    struct Record(Vec<Vec<f64>>);
+    impl Controller for Record {
+        fn gait_params(&mut self, h: &scope_sim::PoseHistory, out: &mut [f64]) {
+            let newest = (0..6)
+                .flat_map(|leg| (0..3).map(move |j| (leg, 3 * j)))
+                .map(|(leg, col)| h.get(leg, col))
+                .collect();
+            self.0.push(newest);
+            out.copy_from_slice(&tripod_gait().0);
+        }
+    }
+    for latency in [0usize, 5] {
+        let cfg = SimConfig {
+            latency_steps: latency,
+            ..SimConfig::default()
+        };
+        let mut s = sim(cfg.clone());
+        let mut rec = Record(Vec::new());
+        let mut trace = Vec::new();
+        s.run_trial_traced(&mut rec, &mut trace);
+        assert_eq!(rec.0.len(), 5);
+        // Frame k is taken after step 98k; with latency L it holds the angles after step
+        // 98k − L (trace rows are measured after their step's physics).
+        for k in 1..5 {
+            let q = &trace[98 * k - latency].q;
+            for m in 0..18 {
+                assert_eq!(rec.0[k][m], q[m], "latency {latency}, frame {k}, motor {m}");
+            }
+        }
+        // Snapshots carry the delayed readings: a restored simulator continues identically.
+        let snap = s.snapshot();
+        let mut a = Record(Vec::new());
+        let ra = s.run_trial(&mut a);
+        let mut t = sim(cfg);
+        t.restore(&snap).unwrap();
+        let mut b = Record(Vec::new());
+        let rb = t.run_trial(&mut b);
+        assert_eq!(ra.distance_m.to_bits(), rb.distance_m.to_bits());
+        assert_eq!(a.0, b.0);
+    }
+    let bad = SimConfig {
+        latency_steps: 20_000,
+        ..SimConfig::default()
+    };
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("sim.latency_steps = 20000")
+    );
+}
+
+#[test]
+fn a_randomised_world_is_drawn_per_trial_from_the_seeded_stream() {
+    let mut cfg = reset_cfg();
+    cfg.trial_steps = 120;
+    cfg.randomize = Some(scope_sim::Randomize {
+        friction_scale: Some([0.3, 1.0]),
+        motor_strength: Some([0.3, 1.0]),
+        damage_probability: Some(0.5),
+        ..Default::default()
+    });
+    let run = |seed: u64, n: usize| {
+        let mut s = sim(cfg.clone());
+        s.seed_conditions(seed);
+        let d: Vec<u64> = (0..n)
+            .map(|_| s.run_trial(&mut tripod_gait()).distance_m.to_bits())
+            .collect();
+        (d, s)
+    };
+    let (a, _) = run(7, 4);
+    // Different worlds, different walks; the same seed, the same worlds.
+    assert!(a.windows(2).any(|w| w[0] != w[1]), "{a:?}");
+    assert_eq!(run(7, 4).0, a);
+    assert_ne!(run(8, 4).0, a);
+    // The config reported is the one given; the world is the trial's draw.
+    let (_, s) = run(7, 1);
+    assert_eq!(s.config(), &cfg);
+    assert!(s.world().randomize.is_none());
+    // A snapshot after two trials resumes into the same third and fourth worlds.
+    let (_, mut s2) = run(7, 2);
+    let snap = s2.snapshot();
+    let mut s3 = sim(cfg.clone());
+    s3.restore(&snap).unwrap();
+    let rest: Vec<u64> = (0..2)
+        .map(|_| s3.run_trial(&mut tripod_gait()).distance_m.to_bits())
+        .collect();
+    assert_eq!(rest, a[2..]);
+    let _ = &mut s2;
+    // A world drawn with no ranges is the config's own world.
+    let mut plain = reset_cfg();
+    plain.trial_steps = 120;
+    let mut none = plain.clone();
+    none.randomize = Some(scope_sim::Randomize::default());
+    let d0 = sim(plain).run_trial(&mut tripod_gait()).distance_m;
+    let d1 = sim(none).run_trial(&mut tripod_gait()).distance_m;
+    assert_eq!(d0.to_bits(), d1.to_bits());
 }
