@@ -114,6 +114,33 @@ fn resumed_run_equals_uninterrupted_in_reset_mode() {
 }
 
 #[test]
+fn a_run_under_randomised_worlds_resumes_bit_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = tiny(TrialMode::Reset, Method::Scope);
+    cfg.sim.randomize = Some(scope_sim::Randomize {
+        push_force_n: Some([0.0, 300.0]),
+        friction_scale: Some([0.5, 1.25]),
+        terrain_level: Some([0, 3]),
+        damage_probability: Some(0.3),
+        ..Default::default()
+    });
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_plain(&cfg, &a);
+    run_interrupted(&cfg, &b, 3);
+    assert_same_files(&a, &b);
+    // The worlds differ from trial to trial: a plain reset-mode run of the same seed does not
+    // give the same evaluations.
+    let mut plain = cfg.clone();
+    plain.sim.randomize = None;
+    let c = tmp.path().join("c");
+    run_plain(&plain, &c);
+    assert_ne!(
+        fs::read(a.join("evaluations.csv")).unwrap(),
+        fs::read(c.join("evaluations.csv")).unwrap()
+    );
+}
+
+#[test]
 fn same_seed_twice_gives_identical_files_and_another_seed_does_not() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tiny(TrialMode::Continuous, Method::Scope);
