@@ -282,6 +282,8 @@ fn evolve_loop(
     let cfg = &setup.effective;
     let generations = setup.generations();
     let ga_err = |e: scope_evo::EvoError| EvolveError::Ga(e.to_string());
+    // The best genome of the last batch told (for `final.json`).
+    let mut last_best: Option<(f64, Vec<f64>, u64)> = None;
     // A run resumed from a checkpoint taken at the end (or by a signal) may already be done.
     while !st.opt.is_initialised() || st.opt.generation() < generations {
         let t0 = Instant::now();
@@ -298,6 +300,15 @@ fn evolve_loop(
             .collect();
         st.opt.tell_evaluations(&told).map_err(ga_err)?;
         let generation = st.opt.generation();
+        // The first of the batch's best (a tie keeps the earlier genome).
+        let top = evals
+            .iter()
+            .enumerate()
+            .fold(None::<usize>, |b, (i, e)| match b {
+                Some(j) if evals[j].fitness >= e.fitness => Some(j),
+                _ => Some(i),
+            });
+        last_best = top.map(|i| (evals[i].fitness, batch.genomes[i].clone(), batch.generation));
         let info = BatchInfo {
             generation,
             generations,
@@ -332,7 +343,7 @@ fn evolve_loop(
             write_checkpoint(cfg, folder, st, hash)?;
         }
     }
-    finish(setup, folder, st, hash)
+    finish(setup, folder, st, hash, last_best)
 }
 
 /// Syncs the CSV and writes the checkpoint, then `progress.json`.
@@ -365,6 +376,7 @@ fn finish(
     folder: &RunFolder,
     st: &mut Loop,
     hash: &str,
+    last_best: Option<(f64, Vec<f64>, u64)>,
 ) -> Result<Outcome, EvolveError> {
     let cfg = &setup.effective;
     st.csv.sync()?;
@@ -407,6 +419,16 @@ fn finish(
         mask: None,
         inputs: st.eval.policy().encoder_state(),
     };
+    // The final batch's best: what `scope evaluate --which final` tests.
+    if let Some((fitness, genome, generation)) = last_best {
+        let last = BestGenome {
+            fitness,
+            generation,
+            genome,
+            ..best.clone()
+        };
+        folder.write_json(files::FINAL, &last)?;
+    }
     folder.write_finished(&best, &summary, cfg)?;
     Ok(Outcome::Finished(summary))
 }

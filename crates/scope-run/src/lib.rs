@@ -20,6 +20,7 @@
 //!   [`run_folder`]: the records it writes; [`run_lock`]: one writer per folder; [`io`]:
 //!   atomic writes; [`error`]: why a run could not be done.
 //! - [`experiment`]: plans of arms × runs, their folder and queue; [`compare`]: its two-arm case.
+//! - [`robustness`]: evolved genomes × a suite of conditions (`scope evaluate`), resumable.
 
 pub mod alternative;
 pub mod compare;
@@ -32,6 +33,7 @@ pub mod inputs;
 pub mod io;
 pub mod policy;
 pub mod pool;
+pub mod robustness;
 pub mod run_folder;
 pub mod run_lock;
 pub mod setup;

@@ -30,6 +30,9 @@ pub mod files {
     pub const SUMMARY: &str = "summary.json";
     /// The best genome found, with what it needs to replay.
     pub const BEST: &str = "best.json";
+    /// The best genome of the run's final batch (the SSGA's last two children, an ES's last
+    /// λ samples), in the format of `best.json`.
+    pub const FINAL: &str = "final.json";
     /// State of the run, updated at every checkpoint (read by `scope status`).
     pub const PROGRESS: &str = "progress.json";
     /// GA + simulator state for `--resume`.
@@ -39,11 +42,12 @@ pub mod files {
     /// The lock file that keeps a second writer out (`crate::run_lock`).
     pub const LOCK: &str = crate::run_lock::LOCK_FILE;
     /// Every file a run writes (what `--force` removes; the lock stays with its holder).
-    pub const ALL: [&str; 7] = [
+    pub const ALL: [&str; 8] = [
         CONFIG,
         EVALUATIONS,
         SUMMARY,
         BEST,
+        FINAL,
         PROGRESS,
         CHECKPOINT,
         INPUTS,
