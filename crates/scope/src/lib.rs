@@ -18,6 +18,7 @@ pub mod physics_check;
 pub mod plots;
 pub mod replay;
 pub mod report;
+pub mod robustness_report;
 pub mod slurm;
 pub mod stats;
 pub mod status;
@@ -27,5 +28,6 @@ pub mod template;
 // `scope::evolve` and the rest keep their paths.
 pub use scope_run::{
     EXIT_CHECKPOINTED, Eval, Evaluator, Interrupted, RunSetup, compare, config, error, eval,
-    evolve, experiment, inputs, io, par_evaluate, policy, pool, run_folder, run_lock, setup,
+    evolve, experiment, inputs, io, par_evaluate, policy, pool, robustness, run_folder, run_lock,
+    setup,
 };

@@ -51,6 +51,8 @@ enum Command {
     /// Turn other tools' run logs into run folders that `scope report` reads.
     #[command(subcommand)]
     Import(cli::import::Command),
+    /// Test evolved gaits on a suite of conditions (pushes, damage, terrain); tables and a report.
+    Evaluate(cli::evaluate::Args),
     /// Minimise a standard test function (sphere, ellipsoid, …) with an optimiser; JSON out.
     Optimize(cli::optimize::Args),
 }
@@ -74,6 +76,7 @@ fn main() {
         Command::Export(a) => cli::export::run(a),
         Command::Import(c) => cli::import::run(c),
         Command::Optimize(a) => cli::optimize::run(a),
+        Command::Evaluate(a) => cli::evaluate::run(a),
     };
     if let Err(err) = result {
         // One line: the whole context chain, each cause once.

@@ -516,3 +516,86 @@ mod tests {
         ));
     }
 }
+
+/// The colour of a value in [0, 1.2] on the heatmap's scale: red (0) through yellow (0.6) to
+/// green (1, unaffected) and blue (above 1); grey for no value.
+pub fn heat_colour(v: Option<f64>) -> RGBColor {
+    let Some(v) = v.filter(|x| x.is_finite()) else {
+        return RGBColor(220, 220, 220);
+    };
+    let lerp = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
+        let t = t.clamp(0.0, 1.0);
+        RGBColor(
+            (a.0 + (b.0 - a.0) * t) as u8,
+            (a.1 + (b.1 - a.1) * t) as u8,
+            (a.2 + (b.2 - a.2) * t) as u8,
+        )
+    };
+    let (red, yellow, green, blue) = (
+        (215.0, 48.0, 39.0),
+        (254.0, 224.0, 139.0),
+        (26.0, 152.0, 80.0),
+        (69.0, 117.0, 180.0),
+    );
+    if v < 0.6 {
+        lerp(red, yellow, v / 0.6)
+    } else if v <= 1.0 {
+        lerp(yellow, green, (v - 0.6) / 0.4)
+    } else {
+        lerp(green, blue, (v - 1.0) / 0.2)
+    }
+}
+
+/// A heatmap of `values[row][col]` (rows × columns, labelled), each cell coloured by
+/// [`heat_colour`] and printed to two decimals, as a PNG at `path`, atomically.
+pub fn write_heatmap_png(
+    path: &Path,
+    title: &str,
+    rows: &[String],
+    cols: &[String],
+    values: &[Vec<Option<f64>>],
+) -> Result<(), PlotError> {
+    if rows.is_empty() || cols.is_empty() {
+        return Err(PlotError::Empty("no cells for the heatmap".into()));
+    }
+    let (cw, ch) = (64u32, 34u32);
+    let left = 12 + 9 * rows.iter().map(|r| r.len()).max().unwrap_or(4) as u32;
+    let top = 60 + 7 * cols.iter().map(|c| c.len()).max().unwrap_or(4) as u32;
+    let size = (
+        left + cw * cols.len() as u32 + 20,
+        top + ch * rows.len() as u32 + 20,
+    );
+    write_png_atomic(path, size, |root| {
+        let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
+        root.fill(&WHITE).map_err(err)?;
+        root.draw(&Text::new(title, (10, 10), ("sans-serif", 18)))
+            .map_err(err)?;
+        for (j, c) in cols.iter().enumerate() {
+            let x = (left + cw * j as u32 + cw / 2) as i32;
+            let style = ("sans-serif", 13)
+                .into_font()
+                .transform(FontTransform::Rotate270)
+                .color(&BLACK);
+            root.draw(&Text::new(c.as_str(), (x - 6, top as i32 - 6), style))
+                .map_err(err)?;
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let y = (top + ch * i as u32) as i32;
+            root.draw(&Text::new(r.as_str(), (8, y + 10), ("sans-serif", 14)))
+                .map_err(err)?;
+            for j in 0..cols.len() {
+                let v = values.get(i).and_then(|row| row.get(j)).copied().flatten();
+                let x = (left + cw * j as u32) as i32;
+                root.draw(&Rectangle::new(
+                    [(x, y), (x + cw as i32 - 2, y + ch as i32 - 2)],
+                    heat_colour(v).filled(),
+                ))
+                .map_err(err)?;
+                let label = v.map_or("–".to_string(), |x| format!("{x:.2}"));
+                root.draw(&Text::new(label, (x + 14, y + 10), ("sans-serif", 13)))
+                    .map_err(err)?;
+            }
+        }
+        Ok(())
+    })
+}

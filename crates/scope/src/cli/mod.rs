@@ -4,6 +4,7 @@ pub mod compare;
 pub mod config;
 pub mod dct;
 pub mod dct_view;
+pub mod evaluate;
 pub mod evolve;
 pub mod experiment;
 pub mod export;

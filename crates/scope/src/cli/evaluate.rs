@@ -1,0 +1,231 @@
+//! `scope evaluate`: test evolved gaits on a suite of conditions (pushes, damage, terrain, …).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use scope::evolve::BestGenome;
+use scope::io::{json_bytes, write_atomic};
+use scope::robustness::{self, Plan, RunOptions, Subject, Suite};
+use scope::robustness_report as rr;
+
+/// The suites built into the binary (`--suite NAME`), the files of `suites/`.
+pub const BUILTIN_SUITES: [(&str, &str); 2] = [
+    (
+        "robustness",
+        include_str!("../../../../suites/robustness.toml"),
+    ),
+    (
+        "terrain-grid",
+        include_str!("../../../../suites/terrain-grid.toml"),
+    ),
+];
+
+/// Where the genomes come from (exactly one).
+#[derive(clap::Args, Debug)]
+#[group(required = true, multiple = false)]
+pub struct SourceArgs {
+    /// One genome file (`best.json` or `final.json` of a run).
+    #[arg(long, value_name = "best.json")]
+    genome: Option<PathBuf>,
+    /// A run tree (`DIR/<arm>/run-<i>/`, as `scope compare` and `scope experiment run` write):
+    /// one genome of every finished run.
+    #[arg(long, value_name = "DIR")]
+    tree: Option<PathBuf>,
+}
+
+/// `--which` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Which {
+    /// The best genome the run found (`best.json`).
+    Best,
+    /// The best genome of the run's final batch (`final.json`).
+    Final,
+}
+
+/// `--format` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// `evaluations.parquet`.
+    Parquet,
+    /// `evaluations.csv`.
+    Csv,
+}
+
+/// Arguments of `scope evaluate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    source: SourceArgs,
+    /// With --tree: only these arms (comma-separated), in this order.
+    #[arg(long, value_delimiter = ',', value_name = "A,B")]
+    arms: Option<Vec<String>>,
+    /// With --tree: which genome of each run.
+    #[arg(long, value_enum, default_value_t = Which::Best)]
+    which: Which,
+    /// The suite: a file, or a built-in suite by name (robustness, terrain-grid).
+    #[arg(long, value_name = "S.toml")]
+    suite: String,
+    /// Trials per (genome, condition) with anything random in it (default: the suite's).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Threads (default: every core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// The output folder; running the same command again continues an interrupted evaluation.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// The table's format.
+    #[arg(long, value_enum, default_value_t = Format::Parquet)]
+    format: Format,
+    /// The arm the others are tested against (default: the suite's `control`).
+    #[arg(long)]
+    control: Option<String>,
+    /// Start over if the folder holds another evaluation.
+    #[arg(long)]
+    force: bool,
+}
+
+fn read_suite(s: &str) -> anyhow::Result<Suite> {
+    let path = Path::new(s);
+    if path.exists() {
+        return Ok(Suite::from_file(path)?);
+    }
+    match BUILTIN_SUITES.iter().find(|(n, _)| *n == s) {
+        Some((name, text)) => Ok(Suite::from_toml(text, &format!("{name} (built in)"))?),
+        None => bail!(
+            "--suite {s}: no such file, and not a built-in suite (allowed: {})",
+            BUILTIN_SUITES.map(|(n, _)| n).join(", ")
+        ),
+    }
+}
+
+fn subjects(args: &Args) -> anyhow::Result<Vec<Subject>> {
+    if let Some(g) = &args.source.genome {
+        if args.arms.is_some() {
+            bail!("--arms goes with --tree, not --genome");
+        }
+        let genome = BestGenome::read(g)?;
+        return Ok(vec![Subject {
+            arm: "genome".into(),
+            run: 0,
+            genome,
+        }]);
+    }
+    let Some(dir) = &args.source.tree else {
+        bail!("give --genome FILE or --tree DIR");
+    };
+    let which = match args.which {
+        Which::Best => scope::run_folder::files::BEST,
+        Which::Final => scope::run_folder::files::FINAL,
+    };
+    let (found, skipped) = robustness::tree_genomes(dir, which, args.arms.as_deref())?;
+    for s in &skipped {
+        eprintln!("skipped {s}");
+    }
+    if found.is_empty() {
+        bail!(
+            "{}: no finished run with a {which} (runs are DIR/<arm>/run-<i>/)",
+            dir.display()
+        );
+    }
+    found
+        .into_iter()
+        .map(|(arm, run, path)| {
+            let genome = BestGenome::read(&path).with_context(|| format!("{arm} run {run}"))?;
+            Ok(Subject { arm, run, genome })
+        })
+        .collect()
+}
+
+/// Runs `scope evaluate`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let suite = read_suite(&args.suite)?;
+    let description = suite.suite.description.clone();
+    let control = args.control.clone().or(suite.suite.control.clone());
+    let subjects = subjects(&args)?;
+    if let Some(c) = &args.control
+        && !subjects.iter().any(|s| &s.arm == c)
+    {
+        bail!("--control {c}: no such arm among the genomes evaluated");
+    }
+    let plan = Plan::new(suite, subjects, args.trials)?;
+    let jobs = scope::pool::threads(args.jobs);
+    let stop = super::stop_flag()?;
+    let total = plan.total_trials() as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("evaluate [{bar:30}] {pos}/{len} trials {msg} ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let started = Instant::now();
+    let mut first: Option<usize> = None;
+    let mut last_log = Instant::now();
+    let mut progress = |done: usize, total: usize| {
+        let base = *first.get_or_insert(done);
+        let rate = (done - base) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_position(done as u64);
+        bar.set_message(format!("{rate:.1} trials/s"));
+        if bar.is_hidden() && (last_log.elapsed().as_secs() >= 30 || done == total) {
+            eprintln!("evaluate: {done}/{total} trials, {rate:.1} trials/s");
+            last_log = Instant::now();
+        }
+    };
+    let result = robustness::run(
+        &plan,
+        &args.out,
+        RunOptions {
+            jobs,
+            force: args.force,
+            stop: Some(&stop),
+            progress: Some(&mut progress),
+        },
+    );
+    bar.finish_and_clear();
+    let trials = match result {
+        Ok(t) => t,
+        Err(e @ robustness::RobustnessError::Interrupted { .. }) => {
+            return Err(anyhow::Error::new(scope::Interrupted {
+                signal: scope::evolve::signal_name(stop.load(std::sync::atomic::Ordering::SeqCst)),
+                checkpoint: format!(
+                    "{} ({e})",
+                    args.out.join(robustness::files::JOURNAL).display()
+                ),
+            }));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let ran = trials.len() - first.unwrap_or(0);
+    let mut summary = rr::analyse(&plan, &trials, control.as_deref(), (wall, jobs));
+    summary.trials_per_s = if wall > 0.0 { ran as f64 / wall } else { 0.0 };
+    let (table, name) = match args.format {
+        Format::Parquet => (rr::table_bytes(&trials, false), "evaluations.parquet"),
+        Format::Csv => (rr::table_bytes(&trials, true), "evaluations.csv"),
+    };
+    let table = table.map_err(|e| anyhow::anyhow!("writing {name}: {e}"))?;
+    let out = |f: &str| args.out.join(f);
+    write_atomic(&out(name), &table).with_context(|| format!("writing {}", out(name).display()))?;
+    write_atomic(&out("summary.json"), &json_bytes(&summary))
+        .with_context(|| format!("writing {}", out("summary.json").display()))?;
+    let heat = match rr::write_heatmap(&out("heatmap.png"), &summary) {
+        Ok(()) => Some("heatmap.png"),
+        Err(e) => {
+            eprintln!("warning: no heatmap: {e}");
+            None
+        }
+    };
+    let md = rr::render_markdown(&summary, heat, description.as_deref());
+    write_atomic(&out("report.md"), md.as_bytes())
+        .with_context(|| format!("writing {}", out("report.md").display()))?;
+    println!(
+        "{}: {} trials ({ran} run now in {wall:.1} s on {jobs} thread(s), {:.1} trials/s); report {}",
+        args.out.display(),
+        trials.len(),
+        summary.trials_per_s,
+        out("report.md").display()
+    );
+    Ok(())
+}
