@@ -471,6 +471,13 @@ impl SimConfig {
         positive("fault_speed_limit", self.fault_speed_limit)?;
         positive("fault_height_limit_m", self.fault_height_limit_m)?;
         self.terrain.validate()?;
+        if self.terrain.is_pyramid() && self.mode != TrialMode::Reset {
+            return Err(SimError::config(
+                "terrain.kind",
+                self.terrain.name(),
+                "is centred on the start and does not repeat: it needs sim.mode = \"reset\"",
+            ));
+        }
         if let Some(p) = &self.model
             && p.as_os_str().is_empty()
         {

@@ -72,8 +72,8 @@ pub use push::{Push, PushDirection};
 pub use randomize::Randomize;
 pub use sim::{SimSnapshot, Simulator, TrialResult, silence_mujoco_log};
 pub use terrain::{
-    LEVELLED_KINDS, ROUGH_M_PER_LEVEL, SLOPE_DEG_PER_LEVEL, STEP_M_PER_LEVEL,
-    TERRAIN_HALF_EXTENT_M, TERRAIN_LEVELS, TERRAIN_PERIOD_M, Terrain,
+    CONTACT_PLANE_BODY, LEVELLED_KINDS, ROUGH_M_PER_LEVEL, RoughContact, SLOPE_DEG_PER_LEVEL,
+    STEP_M_PER_LEVEL, TERRAIN_HALF_EXTENT_M, TERRAIN_LEVELS, TERRAIN_PERIOD_M, Terrain,
 };
 pub use trace::{Trace, TraceError, TraceRow, read_trace_csv, trace_header, write_trace_csv};
 

@@ -216,6 +216,18 @@ pub(crate) struct Layout {
     /// Each motor's torque limit (N·m): the larger magnitude of its `forcerange`, or infinity
     /// when the actuator is not force-limited.
     pub torque_max: Vec<f64>,
+    /// Rough ground's contact planes: (mocap id, what it follows), one per foot, then the
+    /// torso (`crate::terrain` module docs). Empty on other ground.
+    pub contact_planes: Vec<(usize, PlaneAnchor)>,
+}
+
+/// What a rough-ground contact plane is placed under.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum PlaneAnchor {
+    /// A foot geom (its centre).
+    Geom(usize),
+    /// A body (the torso's origin).
+    Body(usize),
 }
 
 fn describe(path: Option<&Path>) -> String {
@@ -301,10 +313,88 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
         }
     }
     apply_overrides(&mut model, &mut layout, cfg);
+    if matches!(
+        cfg.terrain,
+        crate::Terrain::Rough {
+            contact: crate::terrain::RoughContact::Planes,
+            ..
+        }
+    ) {
+        layout.contact_planes = contact_planes(&mut model, &layout).map_err(terrain_err)?;
+    }
     if let Some((n, data)) = cfg.terrain.hfield_data() {
         write_hfield(&mut model, n, &data).map_err(terrain_err)?;
     }
     Ok((model, layout))
+}
+
+/// Wires rough ground's mocap planes: plane `i` collides only with leg `i`'s foot, the last
+/// with the torso's touching geoms (a contact bit of their own, from bit 30 down).
+fn contact_planes(model: &mut MjModel, lay: &Layout) -> Result<Vec<(usize, PlaneAnchor)>, String> {
+    let legs = lay.foot_geom.len();
+    if legs > 28 {
+        return Err(format!(
+            "rough ground contact planes support at most 28 legs, the robot has {legs}"
+        ));
+    }
+    let mut out = Vec::with_capacity(legs + 1);
+    for i in 0..=legs {
+        let name = format!("{}{i}", crate::terrain::CONTACT_PLANE_BODY);
+        let b = model
+            .name_to_id(mjtObj::mjOBJ_BODY, &name)
+            .ok_or_else(|| format!("{name} is missing: the model has {legs} feet named <LEG>_foot and the terrain found another number"))?;
+        out.push((
+            b,
+            if i < legs {
+                PlaneAnchor::Geom(lay.foot_geom[i])
+            } else {
+                PlaneAnchor::Body(lay.torso_body)
+            },
+        ));
+    }
+    // SAFETY: ids within the model's counts; plain integers written before any mjData exists.
+    unsafe {
+        let m = model.ffi_mut();
+        let mut planes = Vec::with_capacity(out.len());
+        for (i, (b, anchor)) in out.iter().enumerate() {
+            let bit = 1i32 << (30 - i);
+            let g = *m.body_geomadr.add(*b) as usize;
+            *m.geom_conaffinity.add(g) = bit;
+            *m.geom_contype.add(g) = 0;
+            match *anchor {
+                PlaneAnchor::Geom(f) => *m.geom_contype.add(f) |= bit,
+                PlaneAnchor::Body(t) => {
+                    for k in 0..m.ngeom as usize {
+                        if *m.geom_bodyid.add(k) as usize == t && *m.geom_contype.add(k) != 0 {
+                            *m.geom_contype.add(k) |= bit;
+                        }
+                    }
+                }
+            }
+            let mocap = *m.body_mocapid.add(*b);
+            if mocap < 0 {
+                return Err(format!(
+                    "{} is not a mocap body",
+                    crate::terrain::CONTACT_PLANE_BODY
+                ));
+            }
+            planes.push((mocap as usize, *anchor));
+        }
+        // The broad phase filters body pairs by the union of their geoms' bits, compiled
+        // before these edits: recompute it.
+        for b in 0..m.nbody as usize {
+            let (mut t, mut a) = (0, 0);
+            for k in 0..m.ngeom as usize {
+                if *m.geom_bodyid.add(k) as usize == b {
+                    t |= *m.geom_contype.add(k);
+                    a |= *m.geom_conaffinity.add(k);
+                }
+            }
+            *m.body_contype.add(b) = t;
+            *m.body_conaffinity.add(b) = a;
+        }
+        Ok(planes)
+    }
 }
 
 /// The `scope_<kind>_<name>` numerics of the model: `(name, data)` in model order.
@@ -459,6 +549,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         kv: vec![0.0; motors],
         torque_max: vec![f64::INFINITY; motors],
         locked: vec![false; motors],
+        contact_planes: Vec::new(),
     })
 }
 
@@ -826,8 +917,8 @@ unsafe fn shorten_leg(m: &mut mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: u
                 continue;
             }
             let pos = [0, 1, 2].map(|k| *m.geom_pos.add(3 * g + k));
-            for k in 0..3 {
-                *m.geom_pos.add(3 * g + k) = f * pos[k];
+            for (k, p) in pos.iter().enumerate() {
+                *m.geom_pos.add(3 * g + k) = f * p;
             }
             if g == foot {
                 continue;
@@ -862,9 +953,9 @@ unsafe fn shorten_leg(m: &mut mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: u
                 continue;
             };
             *m.geom_rbound.add(g) = rb;
-            for k in 0..3 {
+            for (k, h) in half.iter().enumerate() {
                 *m.geom_aabb.add(6 * g + k) = 0.0;
-                *m.geom_aabb.add(6 * g + 3 + k) = half[k];
+                *m.geom_aabb.add(6 * g + 3 + k) = *h;
             }
         }
     }

@@ -13,7 +13,7 @@
 //! friction_scale = [0.5, 1.25]
 //! mass_scale = [0.8, 1.2]          # torso mass
 //! motor_strength = [0.7, 1.0]
-//! terrain_level = [0, 5]           # with terrain_kinds (default rough, slope, steps)
+//! terrain_level = [0, 5]           # with terrain_kinds (default: rough and the 4 pyramids)
 //! damage_probability = 0.2         # one leg, uniform over the robot's legs
 //! damage_kinds = ["missing"]       # default ["missing"]
 //! ```
@@ -53,7 +53,8 @@ pub struct Randomize {
     /// uniformly from `terrain_kinds`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub terrain_level: Option<[u32; 2]>,
-    /// The kinds `terrain_level` draws from (default `rough`, `slope`, `steps`).
+    /// The kinds `terrain_level` draws from (default all of [`LEVELLED_KINDS`]: rough and the
+    /// four pyramids).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub terrain_kinds: Vec<String>,
     /// The chance that one leg (uniform over the robot's legs) is damaged in a trial.
@@ -75,7 +76,7 @@ mod stream {
     pub const DAMAGE: u64 = 6;
 }
 
-const DEFAULT_TERRAIN_KINDS: [&str; 3] = ["rough", "slope", "steps"];
+const DEFAULT_TERRAIN_KINDS: [&str; 5] = LEVELLED_KINDS;
 
 fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
@@ -300,6 +301,7 @@ mod tests {
             damaged += c.damage.len();
             assert_eq!(c, r.draw(&b, &legs(), seed));
         }
+        // rough, pyramid, pyramid-steps (the pyramids up and down share a name).
         assert_eq!(kinds.len(), 3, "{kinds:?}");
         // p = 0.5 over 200 trials: 100 ± 4.5σ.
         assert!((55..=145).contains(&damaged), "{damaged}");

@@ -144,6 +144,9 @@ pub struct Simulator {
     lock_angles: Vec<f64>,
     /// `sim.latency_steps`: the last `latency_steps + 1` readings (sensor clock, angles).
     delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
+    /// The ground's surface (heights and gradients for rough ground's contact planes and the
+    /// fault check).
+    surface: crate::terrain::Surface,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -268,6 +271,7 @@ impl Simulator {
             push_heading: 0.0,
             lock_angles: Vec::new(),
             delayed: std::collections::VecDeque::new(),
+            surface: crate::terrain::Surface::new(&cfg.terrain),
         };
         sim.history.clear();
         sim.reset_to_keyframe(0.0);
@@ -316,6 +320,7 @@ impl Simulator {
             self.substeps = fresh.substeps;
             self.limits = fresh.limits;
             self.spawn_lift_m = fresh.spawn_lift_m;
+            self.surface = fresh.surface;
             self.reset_when_tipped = fresh.reset_when_tipped;
         }
         self.base = Some(base);
@@ -500,8 +505,9 @@ impl Simulator {
                 }
             }
         }
-        let h = self.cfg.terrain.heights(&pts);
-        h.into_iter().fold(f64::NEG_INFINITY, f64::max)
+        pts.into_iter()
+            .map(|(x, y)| self.surface.height(x, y))
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Trials that started from the keyframe because the robot was tipped over at their start.
@@ -532,6 +538,9 @@ impl Simulator {
                 let frac = k as f64 / slices as f64;
                 self.servo(frac);
             }
+            if !self.lay.contact_planes.is_empty() {
+                self.place_contact_planes();
+            }
             let t0 = std::time::Instant::now();
             self.data.step();
             self.physics_wall += t0.elapsed();
@@ -546,6 +555,40 @@ impl Simulator {
             }
         }
         self.check_state()
+    }
+
+    /// Rough ground: every contact plane to the surface's tangent plane below its foot (or
+    /// the torso), from the positions of the last kinematics (at most a substep old: a foot
+    /// moves millimetres in it, and the tangent plane of a smooth surface barely turns).
+    fn place_contact_planes(&mut self) {
+        // SAFETY: mocap ids and geom/body ids from the layout, within the model's counts;
+        // plain numbers written into mjData between steps.
+        unsafe {
+            let d = self.data.ffi_mut();
+            for &(mocap, anchor) in &self.lay.contact_planes {
+                let p = match anchor {
+                    model::PlaneAnchor::Geom(g) => d.geom_xpos.add(3 * g),
+                    model::PlaneAnchor::Body(b) => d.xpos.add(3 * b),
+                };
+                let (x, y) = (*p, *p.add(1));
+                let (z, gx, gy) = self.surface.height_and_gradient(x, y);
+                // The rotation taking +z to the normal n = (−gx, −gy, 1)/|·|: the quaternion
+                // (1 + n_z, z × n) normalised.
+                let norm = (gx * gx + gy * gy + 1.0).sqrt();
+                let (nx, ny, nz) = (-gx / norm, -gy / norm, 1.0 / norm);
+                let (qw, qx, qy) = (1.0 + nz, -ny, nx);
+                let qn = (qw * qw + qx * qx + qy * qy).sqrt();
+                let pos = d.mocap_pos.add(3 * mocap);
+                *pos = x;
+                *pos.add(1) = y;
+                *pos.add(2) = z;
+                let q = d.mocap_quat.add(4 * mocap);
+                *q = qw / qn;
+                *q.add(1) = qx / qn;
+                *q.add(2) = qy / qn;
+                *q.add(3) = 0.0;
+            }
+        }
     }
 
     /// Webots' position servo, from the current state: the velocity command
@@ -603,7 +646,14 @@ impl Simulator {
         {
             return Some(format!("blow-up: |qvel[{i}]| = {v:.3e} > {lim}"));
         }
-        let z = self.data.qpos()[self.lay.root_qpos + 2];
+        let a = self.lay.root_qpos;
+        let mut z = self.data.qpos()[a + 2];
+        if !self.cfg.terrain.is_flat() {
+            // Above (or below) the ground under the body, not the origin's.
+            z -= self
+                .surface
+                .height(self.data.qpos()[a], self.data.qpos()[a + 1]);
+        }
         if !(-1.0..=self.cfg.fault_height_limit_m).contains(&z) {
             return Some(format!("blow-up: body height {z:.3e} m"));
         }

@@ -13,6 +13,25 @@
 //! | `rough` | a sum of 12 seeded sinusoids with integer wave numbers over P = 20 m, dominant wavelength `wavelength_m`, scaled so max\|z\| = `amplitude_m` | 20 m in x and y | whole periods in x and y, beyond half a period |
 //! | `slope` | x·tan θ (uphill along +x; an inclined plane) | any | x beyond 20 m (z by −x·tan θ), y beyond 20 m |
 //! | `steps` | h·⌊x/d + ½⌋ (up along +x, risers at x = (k + ½)·d, the robot starts mid-tread) | d | whole steps in x beyond 20 m (z by the steps' height), y beyond 20 m |
+//! | `pyramid` | tan θ·max(0, r − c), r = max(\|x\|, \|y\|): a square valley (θ > 0, uphill in every direction) or peak (θ < 0) around a flat platform of half-size c | – | not moved (reset mode only) |
+//! | `pyramid-steps` | h·⌈(r − c)/d⌉ for r > c, else 0: square rings of steps up (h > 0) or down (h < 0) from the platform | – | not moved (reset mode only) |
+//!
+//! The pyramids are legged_gym's "pyramid sloped" and "pyramid stairs" terrains: a gait meets
+//! the same climb (or descent) whichever way it walks, so "uphill" does not depend on the
+//! direction a genome happens to walk in, as it does on the one-way `slope` and `steps`.
+//!
+//! **Contact with rough ground.** By default (`contact = "planes"`) the rough surface is not a
+//! heightfield: before every physics substep each foot (and the torso) gets its own plane (the top face of a
+//! 6 m × 6 m box), the
+//! surface's exact tangent plane at the point below it (height and gradient of the sinusoids,
+//! analytic), on a mocap body that only that geom collides with. A sphere on a smooth surface
+//! touches it where the surface's tangent plane does, so this is the same surface, without the
+//! heightfield's interpolation between grid points, at the cost of a plane contact per foot
+//! instead of MuJoCo's convex test against every heightfield prism under it (docs/robustness.md
+//! has the measured cost and the comparison). Only the feet and the torso touch the ground on
+//! rough terrain (as on every terrain for the built-in robots). `contact = "heightfield"` is the
+//! first representation (a MuJoCo heightfield of grid spacing ≤ wavelength/8), kept for
+//! comparison and for results computed with it.
 //!
 //! The terrain is a pure function of its parameters (the rough surface of its seed), so it is
 //! part of the config and its hash, and the same config gives the same trials.
@@ -90,6 +109,9 @@ pub enum Terrain {
         /// Seed of the surface (default 1).
         #[serde(default = "d_seed")]
         seed: u64,
+        /// How the robot touches it: `planes` (default) or `heightfield`.
+        #[serde(default)]
+        contact: RoughContact,
     },
     /// A plane rising along +x.
     Slope {
@@ -106,6 +128,45 @@ pub enum Terrain {
         #[serde(default = "d_step_depth")]
         depth_m: f64,
     },
+    /// A square pyramid around a flat platform at the start: a valley (degrees > 0: uphill
+    /// whichever way the robot walks) or a peak (< 0: downhill). Reset mode only.
+    Pyramid {
+        /// Inclination of the four faces, degrees (default 5; negative: a peak).
+        #[serde(default = "d_degrees")]
+        degrees: f64,
+        /// Half-size of the flat platform the robot starts on, m (default 2.5).
+        #[serde(default = "d_platform")]
+        platform_m: f64,
+    },
+    /// Square rings of steps around a flat platform at the start, up (height > 0) or down.
+    /// Reset mode only.
+    #[serde(rename = "pyramid-steps")]
+    PyramidSteps {
+        /// Rise of each ring, m (default 0.1; negative: steps down).
+        #[serde(default = "d_step_height")]
+        height_m: f64,
+        /// Depth (tread) of each ring, m (default 1.0).
+        #[serde(default = "d_step_depth")]
+        depth_m: f64,
+        /// Half-size of the flat platform the robot starts on, m (default 2.5).
+        #[serde(default = "d_platform")]
+        platform_m: f64,
+    },
+}
+
+fn d_platform() -> f64 {
+    2.5
+}
+
+/// How the robot touches rough ground (see the module docs).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum RoughContact {
+    /// Each foot and the torso on the surface's exact tangent plane below it (default).
+    #[default]
+    Planes,
+    /// A MuJoCo heightfield (the first representation).
+    Heightfield,
 }
 
 /// `[sim.terrain]` as written: a kind with either its sizes or a difficulty level.
@@ -118,6 +179,8 @@ enum TerrainSpec {
         wavelength_m: Option<f64>,
         seed: Option<u64>,
         level: Option<u32>,
+        #[serde(default)]
+        contact: RoughContact,
     },
     Slope {
         degrees: Option<f64>,
@@ -128,6 +191,22 @@ enum TerrainSpec {
     Steps {
         height_m: Option<f64>,
         depth_m: Option<f64>,
+        level: Option<u32>,
+        #[serde(default)]
+        down: bool,
+    },
+    Pyramid {
+        degrees: Option<f64>,
+        platform_m: Option<f64>,
+        level: Option<u32>,
+        #[serde(default)]
+        down: bool,
+    },
+    #[serde(rename = "pyramid-steps")]
+    PyramidSteps {
+        height_m: Option<f64>,
+        depth_m: Option<f64>,
+        platform_m: Option<f64>,
         level: Option<u32>,
         #[serde(default)]
         down: bool,
@@ -165,12 +244,40 @@ impl TryFrom<TerrainSpec> for Terrain {
                 wavelength_m,
                 seed,
                 level,
+                contact,
             } => match size_or_level("amplitude_m", amplitude_m, level, ROUGH_M_PER_LEVEL)? {
                 Some(a) if a == 0.0 && level.is_some() => Terrain::Flat,
                 a => Terrain::Rough {
                     amplitude_m: a.unwrap_or_else(d_amplitude),
                     wavelength_m: wavelength_m.unwrap_or_else(d_wavelength),
                     seed: seed.unwrap_or_else(d_seed),
+                    contact,
+                },
+            },
+            TerrainSpec::Pyramid {
+                degrees,
+                platform_m,
+                level,
+                down,
+            } => match size_or_level("degrees", degrees, level, SLOPE_DEG_PER_LEVEL)? {
+                Some(d) if d == 0.0 && level.is_some() => Terrain::Flat,
+                d => Terrain::Pyramid {
+                    degrees: sign(down) * d.unwrap_or_else(d_degrees),
+                    platform_m: platform_m.unwrap_or_else(d_platform),
+                },
+            },
+            TerrainSpec::PyramidSteps {
+                height_m,
+                depth_m,
+                platform_m,
+                level,
+                down,
+            } => match size_or_level("height_m", height_m, level, STEP_M_PER_LEVEL)? {
+                Some(h) if h == 0.0 && level.is_some() => Terrain::Flat,
+                h => Terrain::PyramidSteps {
+                    height_m: sign(down) * h.unwrap_or_else(d_step_height),
+                    depth_m: depth_m.unwrap_or_else(d_step_depth),
+                    platform_m: platform_m.unwrap_or_else(d_platform),
                 },
             },
             TerrainSpec::Slope {
@@ -199,8 +306,9 @@ impl TryFrom<TerrainSpec> for Terrain {
     }
 }
 
-/// The kinds that have difficulty levels ([`Terrain::at_level`]).
-pub const LEVELLED_KINDS: [&str; 5] = ["rough", "slope", "slope-down", "steps", "steps-down"];
+/// The kinds of the difficulty table ([`Terrain::at_level`]): rough ground and the four
+/// pyramids (slopes and steps, up and down, the same whichever way the robot walks).
+pub const LEVELLED_KINDS: [&str; 5] = ["rough", "slope-up", "slope-down", "steps-up", "steps-down"];
 
 /// One sinusoid of the rough surface: `a·sin(2π(m x + n y)/P + φ)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -220,6 +328,7 @@ impl Terrain {
                 amplitude_m: d_amplitude(),
                 wavelength_m: d_wavelength(),
                 seed: d_seed(),
+                contact: RoughContact::Planes,
             },
             "slope" => Terrain::Slope {
                 degrees: d_degrees(),
@@ -228,17 +337,27 @@ impl Terrain {
                 height_m: d_step_height(),
                 depth_m: d_step_depth(),
             },
+            "pyramid" => Terrain::Pyramid {
+                degrees: d_degrees(),
+                platform_m: d_platform(),
+            },
+            "pyramid-steps" => Terrain::PyramidSteps {
+                height_m: d_step_height(),
+                depth_m: d_step_depth(),
+                platform_m: d_platform(),
+            },
             other => {
                 return Err(format!(
-                    "--terrain {other}: allowed are flat, rough, slope, steps"
+                    "--terrain {other}: allowed are flat, rough, slope, steps, pyramid, pyramid-steps"
                 ));
             }
         })
     }
 
     /// The terrain `kind` (one of [`LEVELLED_KINDS`]) at difficulty `level` (0..=9): rough
-    /// amplitude 0.025·L m, slope 2·L degrees, steps 0.04·L m high with 1 m treads; `-down`
-    /// kinds descend along +x. Level 0 is flat ground for every kind.
+    /// amplitude 0.025·L m; pyramid slopes of 2·L degrees; pyramid steps 0.04·L m high with
+    /// 1 m treads; each pyramid around a 5 m × 5 m platform, up (`-up`) or down (`-down`)
+    /// whichever way the robot walks. Level 0 is flat ground for every kind.
     pub fn at_level(kind: &str, level: u32) -> Result<Terrain, String> {
         if level >= TERRAIN_LEVELS {
             return Err(format!(
@@ -252,13 +371,16 @@ impl Terrain {
                 amplitude_m: ROUGH_M_PER_LEVEL * l,
                 wavelength_m: d_wavelength(),
                 seed: d_seed(),
+                contact: RoughContact::Planes,
             },
-            "slope" | "slope-down" => Terrain::Slope {
-                degrees: SLOPE_DEG_PER_LEVEL * l * if kind == "slope" { 1.0 } else { -1.0 },
+            "slope-up" | "slope-down" => Terrain::Pyramid {
+                degrees: SLOPE_DEG_PER_LEVEL * l * if kind == "slope-up" { 1.0 } else { -1.0 },
+                platform_m: d_platform(),
             },
-            "steps" | "steps-down" => Terrain::Steps {
-                height_m: STEP_M_PER_LEVEL * l * if kind == "steps" { 1.0 } else { -1.0 },
+            "steps-up" | "steps-down" => Terrain::PyramidSteps {
+                height_m: STEP_M_PER_LEVEL * l * if kind == "steps-up" { 1.0 } else { -1.0 },
                 depth_m: d_step_depth(),
+                platform_m: d_platform(),
             },
             other => {
                 return Err(format!(
@@ -283,7 +405,14 @@ impl Terrain {
             Terrain::Rough { .. } => "rough",
             Terrain::Slope { .. } => "slope",
             Terrain::Steps { .. } => "steps",
+            Terrain::Pyramid { .. } => "pyramid",
+            Terrain::PyramidSteps { .. } => "pyramid-steps",
         }
+    }
+
+    /// A pyramid: centred on the start and not periodic, so only for reset-mode trials.
+    pub fn is_pyramid(&self) -> bool {
+        matches!(self, Terrain::Pyramid { .. } | Terrain::PyramidSteps { .. })
     }
 
     /// Checks the parameters; the error names the field.
@@ -327,6 +456,28 @@ impl Terrain {
                     return bad("terrain.depth_m", depth_m, "must be in [0.1, 10] metres");
                 }
                 Ok(())
+            }
+            Terrain::Pyramid {
+                degrees,
+                platform_m,
+            } => {
+                if !(degrees.is_finite() && degrees.abs() <= 30.0) {
+                    return bad("terrain.degrees", degrees, "must be in [-30, 30]");
+                }
+                check_platform(platform_m)
+            }
+            Terrain::PyramidSteps {
+                height_m,
+                depth_m,
+                platform_m,
+            } => {
+                if !(height_m.is_finite() && height_m.abs() <= 1.0) {
+                    return bad("terrain.height_m", height_m, "must be in [-1, 1] metres");
+                }
+                if !(depth_m.is_finite() && (0.5..=10.0).contains(&depth_m)) {
+                    return bad("terrain.depth_m", depth_m, "must be in [0.5, 10] metres");
+                }
+                check_platform(platform_m)
             }
         }
     }
@@ -407,27 +558,8 @@ impl Terrain {
 
     /// The surface heights at the points `xy`, m (see [`Terrain::height_at`]).
     pub fn heights(&self, xy: &[(f64, f64)]) -> Vec<f64> {
-        match *self {
-            Terrain::Rough {
-                amplitude_m,
-                wavelength_m,
-                seed,
-            } => {
-                let (waves, scale) = Terrain::rough_surface(amplitude_m, wavelength_m, seed);
-                xy.iter()
-                    .map(|&(x, y)| Terrain::rough_raw(&waves, x, y) * scale)
-                    .collect()
-            }
-            Terrain::Flat => vec![0.0; xy.len()],
-            Terrain::Slope { degrees } => {
-                let t = degrees.to_radians().tan();
-                xy.iter().map(|&(x, _)| x * t).collect()
-            }
-            Terrain::Steps { height_m, depth_m } => xy
-                .iter()
-                .map(|&(x, _)| height_m * (x / depth_m + 0.5).floor())
-                .collect(),
-        }
+        let s = Surface::new(self);
+        xy.iter().map(|&(x, y)| s.height(x, y)).collect()
     }
 
     /// The surface height at (x, y), m. MuJoCo's rough heightfield interpolates this between
@@ -471,6 +603,7 @@ impl Terrain {
                 let dy = if y.abs() > p { -y } else { 0.0 };
                 (k != 0.0 || dy != 0.0).then_some((-k * depth_m, dy, -k * height_m))
             }
+            Terrain::Pyramid { .. } | Terrain::PyramidSteps { .. } => None,
         }
     }
 
@@ -486,10 +619,64 @@ impl Terrain {
         let attrs = keep_attributes(&xml[start..end]);
         let geoms = match *self {
             Terrain::Flat => unreachable!(),
-            Terrain::Rough { amplitude_m, .. } => format!(
+            Terrain::Rough {
+                amplitude_m,
+                contact: RoughContact::Heightfield,
+                ..
+            } => format!(
                 r#"<geom name="ground" type="hfield" hfield="scope_terrain" pos="0 0 {:.17}" {attrs}/>"#,
                 -amplitude_m
             ),
+            Terrain::Rough { .. } => {
+                // One mocap plane per foot and one for the torso: each collides only with its
+                // own geom (the bits are set after compiling, model.rs).
+                let planes = count_feet(xml) + 1;
+                let attrs = without_contact_bits(&attrs);
+                (0..planes)
+                    .map(|i| {
+                        format!(
+                            r#"<body name="{CONTACT_PLANE_BODY}{i}" mocap="true"><geom name="scope_ground_{i}" type="box" size="{h} {h} {d}" pos="0 0 {z}" contype="0" conaffinity="0" {attrs}/></body>"#,
+                            h = CONTACT_PLANE_HALF_SIZE_M,
+                            d = CONTACT_PLANE_DEPTH_M / 2.0,
+                            z = -CONTACT_PLANE_DEPTH_M / 2.0
+                        )
+                    })
+                    .collect()
+            }
+            Terrain::Pyramid {
+                degrees,
+                platform_m: c,
+            } => {
+                let (sn, cs) = (degrees.to_radians().sin(), degrees.to_radians().cos());
+                if degrees >= 0.0 {
+                    // A valley: the solid under max(platform, four faces) is the union of the
+                    // half-spaces under five planes.
+                    let mut g =
+                        format!(r#"<geom name="ground" type="plane" size="0 0 1" {attrs}/>"#);
+                    for (k, (px, py, nx, ny)) in [
+                        (c, 0.0, -sn, 0.0),
+                        (-c, 0.0, sn, 0.0),
+                        (0.0, c, 0.0, -sn),
+                        (0.0, -c, 0.0, sn),
+                    ]
+                    .into_iter()
+                    .enumerate()
+                    {
+                        g.push_str(&format!(
+                            r#"<geom name="ground_face_{k}" type="plane" size="0 0 1" pos="{px:.17} {py:.17} 0" zaxis="{nx:.17} {ny:.17} {cs:.17}" {attrs}/>"#
+                        ));
+                    }
+                    g
+                } else {
+                    // A peak: one convex solid, the frustum from the platform down to the edge.
+                    format!(r#"<geom name="ground" type="mesh" mesh="scope_pyramid" {attrs}/>"#)
+                }
+            }
+            Terrain::PyramidSteps {
+                height_m,
+                depth_m,
+                platform_m,
+            } => pyramid_steps_xml(height_m, depth_m, platform_m, &attrs),
             // The plane's normal (−sin θ, 0, cos θ): uphill along +x, in any angle unit.
             Terrain::Slope { degrees } => format!(
                 r#"<geom name="ground" type="plane" size="0 0 1" zaxis="{:.17} 0 {:.17}" {attrs}/>"#,
@@ -525,9 +712,33 @@ impl Terrain {
         out.push_str(&xml[..start]);
         out.push_str(&geoms);
         out.push_str(&xml[end..]);
+        if let Terrain::Pyramid {
+            degrees,
+            platform_m: c,
+        } = *self
+            && degrees < 0.0
+        {
+            let e = TERRAIN_HALF_EXTENT_M;
+            let bottom = -(e - c) * degrees.abs().to_radians().tan();
+            let mut v = String::new();
+            for (h, z) in [(c, 0.0), (e, bottom)] {
+                for (sx, sy) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
+                    v.push_str(&format!("{:.17} {:.17} {z:.17} ", sx * h, sy * h));
+                }
+            }
+            let asset = format!(
+                r#"<asset><mesh name="scope_pyramid" vertex="{}"/></asset>"#,
+                v.trim()
+            );
+            let at = out
+                .find("<worldbody")
+                .ok_or("the model has no <worldbody>")?;
+            out.insert_str(at, &asset);
+        }
         if let Terrain::Rough {
             amplitude_m,
             wavelength_m,
+            contact: RoughContact::Heightfield,
             ..
         } = *self
         {
@@ -553,9 +764,163 @@ impl Terrain {
                 amplitude_m,
                 wavelength_m,
                 seed,
+                contact: RoughContact::Heightfield,
             } => Some(Terrain::rough_grid(amplitude_m, wavelength_m, seed)),
             _ => None,
         }
+    }
+}
+
+/// The prefix of the mocap bodies that carry the contact planes of rough ground
+/// (`scope_contact_0`, …: one per foot in model order, then the torso).
+pub const CONTACT_PLANE_BODY: &str = "scope_contact_";
+
+/// Half the side of a contact plane, m: a box whose top face is the tangent plane (MuJoCo's
+/// broad phase does not pair planes carried by moving bodies), wider than the Mantis's torso.
+pub const CONTACT_PLANE_HALF_SIZE_M: f64 = 3.0;
+
+/// The depth of a contact plane's box below its top face, m.
+pub const CONTACT_PLANE_DEPTH_M: f64 = 1.0;
+
+fn check_platform(c: f64) -> Result<(), SimError> {
+    if c.is_finite() && (0.5..=20.0).contains(&c) {
+        Ok(())
+    } else {
+        Err(SimError::config(
+            "terrain.platform_m",
+            c,
+            "must be in [0.5, 20] metres (half the side of the flat start)",
+        ))
+    }
+}
+
+/// The feet of a model, from its `name="<LEG>_foot"` attributes.
+fn count_feet(xml: &str) -> usize {
+    xml.match_indices("name=\"")
+        .filter(|(i, m)| {
+            let v = &xml[i + m.len()..];
+            v.find('"').is_some_and(|end| v[..end].ends_with("_foot"))
+        })
+        .count()
+}
+
+/// `attrs` without `contype` and `conaffinity`.
+fn without_contact_bits(attrs: &str) -> String {
+    attrs
+        .split(' ')
+        .filter(|a| !a.starts_with("contype=") && !a.starts_with("conaffinity="))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Square rings of steps around the platform: the platform and each ring `k` (between half
+/// sizes c + (k−1)d and c + kd, its top at k·h) as four boxes that do not overlap.
+fn pyramid_steps_xml(h: f64, d: f64, c: f64, attrs: &str) -> String {
+    let e = TERRAIN_HALF_EXTENT_M;
+    let rings = ((e - c) / d).ceil() as usize;
+    let bottom = -(rings as f64 + 1.0) * h.abs() - 1.0;
+    let boxed = |name: String, x: [f64; 2], y: [f64; 2], top: f64| {
+        format!(
+            r#"<geom name="{name}" type="box" size="{:.17} {:.17} {:.17}" pos="{:.17} {:.17} {:.17}" {attrs}/>"#,
+            (x[1] - x[0]) / 2.0,
+            (y[1] - y[0]) / 2.0,
+            (top - bottom) / 2.0,
+            (x[0] + x[1]) / 2.0,
+            (y[0] + y[1]) / 2.0,
+            (top + bottom) / 2.0,
+        )
+    };
+    let mut s = boxed("ground".into(), [-c, c], [-c, c], 0.0);
+    for k in 1..=rings {
+        let (a, b) = (c + (k - 1) as f64 * d, (c + k as f64 * d).min(e));
+        let top = h * k as f64;
+        s.push_str(&boxed(format!("ground_ring_{k}_px"), [a, b], [-b, b], top));
+        s.push_str(&boxed(
+            format!("ground_ring_{k}_mx"),
+            [-b, -a],
+            [-b, b],
+            top,
+        ));
+        s.push_str(&boxed(format!("ground_ring_{k}_py"), [-a, a], [a, b], top));
+        s.push_str(&boxed(
+            format!("ground_ring_{k}_my"),
+            [-a, a],
+            [-b, -a],
+            top,
+        ));
+    }
+    s
+}
+
+/// A terrain's surface, ready to evaluate: `z(x, y)` and its gradient (the rough waves and
+/// their scale computed once).
+#[derive(Clone, Debug)]
+pub(crate) struct Surface {
+    terrain: Terrain,
+    waves: Vec<Wave>,
+    scale: f64,
+}
+
+impl Surface {
+    pub(crate) fn new(t: &Terrain) -> Surface {
+        let (waves, scale) = match *t {
+            Terrain::Rough {
+                amplitude_m,
+                wavelength_m,
+                seed,
+                ..
+            } => Terrain::rough_surface(amplitude_m, wavelength_m, seed),
+            _ => (Vec::new(), 0.0),
+        };
+        Surface {
+            terrain: t.clone(),
+            waves,
+            scale,
+        }
+    }
+
+    /// The height at (x, y), m.
+    pub(crate) fn height(&self, x: f64, y: f64) -> f64 {
+        match self.terrain {
+            Terrain::Flat => 0.0,
+            Terrain::Rough { .. } => Terrain::rough_raw(&self.waves, x, y) * self.scale,
+            Terrain::Slope { degrees } => x * degrees.to_radians().tan(),
+            Terrain::Steps { height_m, depth_m } => height_m * (x / depth_m + 0.5).floor(),
+            Terrain::Pyramid {
+                degrees,
+                platform_m,
+            } => degrees.to_radians().tan() * (x.abs().max(y.abs()) - platform_m).max(0.0),
+            Terrain::PyramidSteps {
+                height_m,
+                depth_m,
+                platform_m,
+            } => {
+                let r = x.abs().max(y.abs());
+                if r <= platform_m {
+                    0.0
+                } else {
+                    height_m * ((r - platform_m) / depth_m).ceil()
+                }
+            }
+        }
+    }
+
+    /// The height and its gradient (∂z/∂x, ∂z/∂y) at (x, y) of the rough surface (exact: the
+    /// sinusoids' derivatives); other kinds: the height and a zero gradient.
+    pub(crate) fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        if self.waves.is_empty() {
+            return (self.height(x, y), 0.0, 0.0);
+        }
+        let (mut z, mut gx, mut gy) = (0.0, 0.0, 0.0);
+        let k = 2.0 * PI / TERRAIN_PERIOD_M;
+        for w in &self.waves {
+            let arg = k * (w.m * x + w.n * y) + w.phase;
+            let (sn, cs) = arg.sin_cos();
+            z += w.a * sn;
+            gx += w.a * cs * k * w.m;
+            gy += w.a * cs * k * w.n;
+        }
+        (z * self.scale, gx * self.scale, gy * self.scale)
     }
 }
 
@@ -646,6 +1011,7 @@ mod tests {
             amplitude_m: 0.08,
             wavelength_m: 1.5,
             seed: 2,
+            contact: RoughContact::Planes,
         };
         assert_ne!(t.height_at(1.0, 1.0), other.height_at(1.0, 1.0));
         assert_eq!(t.height_at(1.0, 1.0), t.clone().height_at(1.0, 1.0));
@@ -683,17 +1049,25 @@ mod tests {
                 !out.contains(r#"type="plane" size="0 0 1" conaffinity"#),
                 "{name}"
             );
-            assert!(
-                out.contains(r#"conaffinity="3""#) && out.contains(r#"friction="12 0.005 0.0001""#)
+            assert!(out.contains(r#"friction="12 0.005 0.0001""#), "{name}");
+            // Rough ground's contact planes get their own bits after compiling.
+            assert_eq!(
+                out.contains(r#"conaffinity="3""#),
+                name != "rough",
+                "{name}"
             );
         }
-        assert!(
-            Terrain::named("rough")
-                .unwrap()
-                .edit_xml(xml)
-                .unwrap()
-                .contains("<hfield")
-        );
+        let hfield = Terrain::Rough {
+            amplitude_m: 0.08,
+            wavelength_m: 1.5,
+            seed: 1,
+            contact: RoughContact::Heightfield,
+        };
+        assert!(hfield.edit_xml(xml).unwrap().contains("<hfield"));
+        // The xml has no feet: one contact plane, the torso's.
+        let planes = Terrain::named("rough").unwrap().edit_xml(xml).unwrap();
+        assert!(!planes.contains("<hfield") && planes.contains("scope_contact_0"));
+        assert!(!planes.contains("scope_contact_1"));
         assert_eq!(Terrain::Flat.edit_xml(xml).unwrap(), xml);
         assert!(
             Terrain::named("steps")

@@ -869,8 +869,8 @@ fn latency_hands_the_policy_the_angles_of_that_many_steps_ago() {
         // 98k − L (trace rows are measured after their step's physics).
         for k in 1..5 {
             let q = &trace[98 * k - latency].q;
-            for m in 0..18 {
-                assert_eq!(rec.0[k][m], q[m], "latency {latency}, frame {k}, motor {m}");
+            for (m, qm) in q.iter().enumerate() {
+                assert_eq!(rec.0[k][m], *qm, "latency {latency}, frame {k}, motor {m}");
             }
         }
         // Snapshots carry the delayed readings: a restored simulator continues identically.

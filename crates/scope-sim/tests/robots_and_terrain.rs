@@ -274,6 +274,7 @@ fn a_users_model_file_gets_the_terrain_and_bad_terrains_are_named() {
             amplitude_m: -0.1,
             wavelength_m: 1.5,
             seed: 1,
+            contact: scope_sim::RoughContact::Planes,
         },
         ..SimConfig::default()
     };
@@ -306,4 +307,115 @@ fn terrains_read_from_toml_and_flat_is_not_written() {
     let rough = toml::to_string(&on("rough", TrialMode::Continuous)).unwrap();
     let back: SimConfig = toml::from_str(&rough).unwrap();
     assert_eq!(back.terrain, Terrain::named("rough").unwrap());
+}
+
+/// The rough surface at its default sizes, touched through contact planes or a heightfield.
+fn rough(contact: scope_sim::RoughContact, amplitude_m: f64) -> Terrain {
+    Terrain::Rough {
+        amplitude_m,
+        wavelength_m: 1.5,
+        seed: 1,
+        contact,
+    }
+}
+
+#[test]
+fn feet_on_rough_ground_rest_on_the_surface_itself_through_their_contact_planes() {
+    use scope_sim::RoughContact::{Heightfield, Planes};
+    // The gaps between the feet in contact and the ground below them (centre height − ground
+    // height − radius): on flat ground they are the contacts' softness under load.
+    let gaps = |model: Option<&str>, terrain: Terrain| {
+        let cfg = SimConfig {
+            model: model.map(Into::into),
+            mode: TrialMode::Reset,
+            terrain,
+            ..SimConfig::default()
+        };
+        let mut sim = Simulator::new(&cfg).unwrap();
+        let radii = sim.foot_radii();
+        let jpl = sim.robot().joints_per_leg();
+        let mut trace: Vec<TraceRow> = Vec::new();
+        let mut g = RandomGait::new(5, &sim);
+        let r = sim.run_trial_traced(&mut g, &mut trace);
+        assert_eq!(r.fault, None, "{model:?}");
+        let mut out = Vec::new();
+        for row in &trace {
+            for (leg, &c) in row.contact.iter().enumerate() {
+                if c {
+                    let f = row.points[(jpl + 1) * leg + jpl];
+                    out.push(f[2] - cfg.terrain.height_at(f[0], f[1]) - radii[leg]);
+                }
+            }
+        }
+        assert!(out.len() > 100, "{}", out.len());
+        let lo = out.iter().copied().fold(f64::MAX, f64::min);
+        let hi = out.iter().copied().fold(f64::MIN, f64::max);
+        (lo, hi)
+    };
+    for model in [None, Some("quadruped")] {
+        let (flat_lo, flat_hi) = gaps(model, Terrain::Flat);
+        let (lo, hi) = gaps(model, rough(Planes, 0.1));
+        // Every foot in contact rests on the analytic surface: as deep as on flat ground
+        // (within 1 cm), and no higher above it than a 25° tangent plane puts a sphere's
+        // centre (r/cos 25° − r < 1.5 cm for these feet).
+        assert!(lo > flat_lo - 0.01, "{model:?}: {lo} vs flat {flat_lo}");
+        assert!(hi < flat_hi + 0.015, "{model:?}: {hi} vs flat {flat_hi}");
+    }
+    // The same walk on the heightfield of the same surface: within 2% (the heightfield
+    // interpolates between grid points; docs/robustness.md has the comparison).
+    let walk = |contact| {
+        let cfg = SimConfig {
+            mode: TrialMode::Reset,
+            terrain: rough(contact, 0.08),
+            ..SimConfig::default()
+        };
+        Simulator::new(&cfg).unwrap().run_trial(&mut tripod_gait())
+    };
+    let (p, h) = (walk(Planes), walk(Heightfield));
+    assert!(
+        (p.distance_m - h.distance_m).abs() < 0.02 * h.distance_m,
+        "{} vs {}",
+        p.distance_m,
+        h.distance_m
+    );
+}
+
+#[test]
+fn pyramids_climb_or_descend_whichever_way_the_robot_walks() {
+    for kind in ["slope-up", "slope-down", "steps-up", "steps-down"] {
+        let t = Terrain::at_level(kind, 5).unwrap();
+        assert!(t.is_pyramid());
+        // Flat platform, then the same height at the same distance in every direction.
+        assert_eq!(t.height_at(2.4, -2.4), 0.0);
+        let (a, b, c) = (
+            t.height_at(6.0, 1.0),
+            t.height_at(-1.0, -6.0),
+            t.height_at(3.0, 6.0),
+        );
+        assert!(a == b && b == c && a != 0.0, "{kind}: {a} {b} {c}");
+        assert_eq!(a > 0.0, kind.ends_with("-up"), "{kind}");
+        let cfg = SimConfig {
+            mode: TrialMode::Reset,
+            terrain: t.clone(),
+            ..SimConfig::default()
+        };
+        let mut trace = Vec::new();
+        let r = Simulator::new(&cfg)
+            .unwrap()
+            .run_trial_traced(&mut tripod_gait(), &mut trace);
+        assert_eq!(r.fault, None, "{kind}");
+        // The body follows the ground: its height above the surface under it stays within the
+        // Mantis's standing range (not 1 m below the origin's level, as a fault check against
+        // z = 0 would have it).
+        let last = trace.last().unwrap();
+        let above = last.body_pos[2] - t.height_at(last.body_pos[0], last.body_pos[1]);
+        assert!(above > 0.2 && above < 1.0, "{kind}: {above}");
+        // In continuous mode a pyramid is refused (it does not repeat).
+        let bad = SimConfig {
+            mode: TrialMode::Continuous,
+            ..cfg
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("sim.terrain.kind") && e.contains("reset"), "{e}");
+    }
 }

@@ -441,82 +441,6 @@ fn draw_forest<DB: DrawingBackend>(
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn demo() -> Vec<CurveSeries> {
-        let mean: Vec<f64> = (0..50).map(|g| (g as f64).sqrt()).collect();
-        vec![CurveSeries {
-            label: "scope".into(),
-            x: None,
-            lo: mean.iter().map(|m| m - 0.5).collect(),
-            hi: mean.iter().map(|m| m + 0.5).collect(),
-            mean,
-        }]
-    }
-
-    #[test]
-    fn svg_has_labels_and_legend() {
-        let reference = vec![ReferenceCurve {
-            label: "SCOPE (paper)".into(),
-            colour_of: Some(0),
-            points: vec![(0.0, 0.78), (100.0, 2.68)],
-        }];
-        let svg = curves_svg("test", &demo(), &reference).unwrap();
-        assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
-        for text in [
-            X_LABEL,
-            Y_LABEL,
-            "scope (mean, 95% CI band)",
-            "SCOPE (paper)",
-        ] {
-            assert!(svg.contains(text), "missing {text:?}");
-        }
-    }
-
-    #[test]
-    fn twenty_series_are_distinct_and_the_forest_names_every_arm() {
-        let styles: Vec<(RGBColor, bool)> = (0..20).map(|i| (colour(i), is_dashed(i))).collect();
-        for i in 0..20 {
-            for j in 0..i {
-                assert_ne!(styles[i], styles[j], "series {i} and {j} look alike");
-            }
-        }
-        let rows: Vec<ForestRow> = (0..15)
-            .map(|k| ForestRow {
-                label: format!("arm-{k}"),
-                estimate: k as f64 - 7.0,
-                lo: k as f64 - 8.0,
-                hi: k as f64 - 6.0,
-                significant: k % 2 == 0,
-            })
-            .collect();
-        let svg = forest_svg("forest", "difference in medians (m)", &rows).unwrap();
-        for k in 0..15 {
-            assert!(svg.contains(&format!("arm-{k}\n")), "arm-{k} missing");
-        }
-        let many: Vec<CurveSeries> = (0..15)
-            .map(|k| CurveSeries {
-                label: format!("arm-{k}"),
-                x: Some((0..10).map(|g| (100 + 2 * g) as f64).collect()),
-                mean: (0..10).map(|g| g as f64 + k as f64).collect(),
-                ..CurveSeries::default()
-            })
-            .collect();
-        let svg = curves_svg_with("t", "evaluations", &many, &[]).unwrap();
-        assert!(svg.contains("evaluations") && svg.contains("arm-14"));
-    }
-
-    #[test]
-    fn empty_input_is_an_error_not_a_panic() {
-        assert!(matches!(
-            curves_svg("t", &[], &[]),
-            Err(PlotError::Empty(_))
-        ));
-    }
-}
-
 /// The colour of a value in [0, 1.2] on the heatmap's scale: red (0) through yellow (0.6) to
 /// green (1, unaffected) and blue (above 1); grey for no value.
 pub fn heat_colour(v: Option<f64>) -> RGBColor {
@@ -598,4 +522,92 @@ pub fn write_heatmap_png(
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demo() -> Vec<CurveSeries> {
+        let mean: Vec<f64> = (0..50).map(|g| (g as f64).sqrt()).collect();
+        vec![CurveSeries {
+            label: "scope".into(),
+            x: None,
+            lo: mean.iter().map(|m| m - 0.5).collect(),
+            hi: mean.iter().map(|m| m + 0.5).collect(),
+            mean,
+        }]
+    }
+
+    #[test]
+    fn svg_has_labels_and_legend() {
+        let reference = vec![ReferenceCurve {
+            label: "SCOPE (paper)".into(),
+            colour_of: Some(0),
+            points: vec![(0.0, 0.78), (100.0, 2.68)],
+        }];
+        let svg = curves_svg("test", &demo(), &reference).unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
+        for text in [
+            X_LABEL,
+            Y_LABEL,
+            "scope (mean, 95% CI band)",
+            "SCOPE (paper)",
+        ] {
+            assert!(svg.contains(text), "missing {text:?}");
+        }
+    }
+
+    #[test]
+    fn twenty_series_are_distinct_and_the_forest_names_every_arm() {
+        let styles: Vec<(RGBColor, bool)> = (0..20).map(|i| (colour(i), is_dashed(i))).collect();
+        for i in 0..20 {
+            for j in 0..i {
+                assert_ne!(styles[i], styles[j], "series {i} and {j} look alike");
+            }
+        }
+        let rows: Vec<ForestRow> = (0..15)
+            .map(|k| ForestRow {
+                label: format!("arm-{k}"),
+                estimate: k as f64 - 7.0,
+                lo: k as f64 - 8.0,
+                hi: k as f64 - 6.0,
+                significant: k % 2 == 0,
+            })
+            .collect();
+        let svg = forest_svg("forest", "difference in medians (m)", &rows).unwrap();
+        for k in 0..15 {
+            assert!(svg.contains(&format!("arm-{k}\n")), "arm-{k} missing");
+        }
+        let many: Vec<CurveSeries> = (0..15)
+            .map(|k| CurveSeries {
+                label: format!("arm-{k}"),
+                x: Some((0..10).map(|g| (100 + 2 * g) as f64).collect()),
+                mean: (0..10).map(|g| g as f64 + k as f64).collect(),
+                ..CurveSeries::default()
+            })
+            .collect();
+        let svg = curves_svg_with("t", "evaluations", &many, &[]).unwrap();
+        assert!(svg.contains("evaluations") && svg.contains("arm-14"));
+    }
+
+    #[test]
+    fn empty_input_is_an_error_not_a_panic() {
+        assert!(matches!(
+            curves_svg("t", &[], &[]),
+            Err(PlotError::Empty(_))
+        ));
+    }
+
+    #[test]
+    fn the_heat_scale_runs_red_to_green_to_blue_and_grey_for_nothing() {
+        assert_eq!(heat_colour(Some(0.0)), RGBColor(215, 48, 39));
+        assert_eq!(heat_colour(Some(1.0)), RGBColor(26, 152, 80));
+        assert_eq!(heat_colour(Some(5.0)), RGBColor(69, 117, 180));
+        assert_eq!(heat_colour(None), RGBColor(220, 220, 220));
+        assert_eq!(heat_colour(Some(f64::NAN)), RGBColor(220, 220, 220));
+        // Monotone in green from 0 to 1.
+        let g = |v| heat_colour(Some(v)).1;
+        assert!(g(0.0) < g(0.3) && g(0.3) < g(0.6));
+    }
 }

@@ -517,6 +517,9 @@ fn append(file: &mut File, path: &Path, rows: &[TrialRecord]) -> Result<(), Robu
     file.sync_data().map_err(io_err(path))
 }
 
+/// A genome file found in a tree: (arm, run index, path).
+pub type TreeGenome = (String, u64, PathBuf);
+
 /// The run folders of a tree (`DIR/<arm>/run-<i>/`) with the genome file `which`
 /// (`best.json` or `final.json`): `(arm, run index, path)` in arm then run order, arms limited
 /// to `arms` when given. Folders without the file (unfinished runs) are returned in the second
@@ -525,7 +528,7 @@ pub fn tree_genomes(
     dir: &Path,
     which: &str,
     arms: Option<&[String]>,
-) -> Result<(Vec<(String, u64, PathBuf)>, Vec<String>), RobustnessError> {
+) -> Result<(Vec<TreeGenome>, Vec<String>), RobustnessError> {
     let mut found = Vec::new();
     let mut skipped = Vec::new();
     let mut arm_dirs: Vec<(String, PathBuf)> = fs::read_dir(dir)
