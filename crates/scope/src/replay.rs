@@ -54,6 +54,8 @@ pub struct ReplayMeta {
     pub results: Vec<TrialResult>,
     /// The ground the trials ran on (drawn when it is not flat).
     pub terrain: Terrain,
+    /// The damaged legs (`sim.damage`): missing legs are not drawn.
+    pub damage: Vec<scope_sim::Damage>,
 }
 
 /// A run recorded for the page: the trace and the simulator's result of each trial.
@@ -165,6 +167,9 @@ pub struct ReplayData {
     /// ground, so pages of flat runs are as before).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub terrain: Option<TerrainGrid>,
+    /// Legs that are missing (`sim.damage`, kind `missing`), by index: not drawn.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing_legs: Vec<usize>,
 }
 
 /// The ground's heights on a regular grid around the recorded path (for drawing).
@@ -275,6 +280,12 @@ pub fn replay_data(
         distance_m: Vec::with_capacity(n),
         params: Vec::new(),
         terrain: None,
+        missing_legs: meta
+            .damage
+            .iter()
+            .filter(|d| d.kind == scope_sim::DamageKind::Missing)
+            .filter_map(|d| robot.legs.iter().position(|l| *l == d.leg))
+            .collect(),
     };
     for (i, row) in trace.iter().enumerate() {
         let new_trial = d.trials.last().is_none_or(|t| t.trial != row.trial);
@@ -365,6 +376,7 @@ pub fn render_best(best: &BestGenome, trials: usize) -> Result<String, ReplayErr
         ),
         results: rec.results,
         terrain: best.config.sim.terrain.clone(),
+        damage: best.config.sim.damage.clone(),
     };
     render_html(&rec.trace, &rec.robot, &meta)
 }

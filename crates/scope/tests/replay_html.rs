@@ -320,3 +320,33 @@ fn cli_errors_are_one_line() {
         assert!(!Path::new(&*out).exists(), "no page on error");
     }
 }
+
+#[test]
+fn missing_legs_are_listed_for_the_page_to_leave_out() {
+    let rec = tripod(1);
+    let m = ReplayMeta {
+        damage: vec![
+            scope_sim::Damage {
+                leg: "RM".into(),
+                kind: scope_sim::DamageKind::Missing,
+                fraction: None,
+            },
+            scope_sim::Damage {
+                leg: "LA".into(),
+                kind: scope_sim::DamageKind::Unpowered,
+                fraction: None,
+            },
+        ],
+        ..meta(&rec)
+    };
+    let html = replay::render_html(&rec.trace[..10], &rec.robot, &m).unwrap();
+    let d = replay::extract_data(&html).unwrap();
+    // RM is leg 1; an unpowered leg is still there.
+    assert_eq!(d.missing_legs, vec![1]);
+    let plain = replay::extract_data(
+        &replay::render_html(&rec.trace[..10], &rec.robot, &meta(&rec)).unwrap(),
+    )
+    .unwrap();
+    assert!(plain.missing_legs.is_empty());
+    assert!(html.contains("MISSING.has(leg)"));
+}

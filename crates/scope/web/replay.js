@@ -9,7 +9,9 @@
   const D = JSON.parse(document.getElementById("scope-data").textContent);
   const N = D.t_s.length;
   const LEGS = D.legs.length; // 6 for the Mantis, 4 for the quadruped
-  const PTS_PER_LEG = D.pts_per_leg; // each joint root to tip (Mantis: coxa, femur, tibia), then the foot centre
+  const PTS_PER_LEG = D.pts_per_leg;
+  // Legs removed by sim.damage (kind "missing") are not drawn.
+  const MISSING = new Set(D.missing_legs || []); // each joint root to tip (Mantis: coxa, femur, tibia), then the foot centre
   const FOOT = PTS_PER_LEG - 1;
   const PTS_PER_FRAME = LEGS * PTS_PER_LEG * 3;
 
@@ -222,6 +224,7 @@
     }
     ctx.lineCap = "round";
     for (let leg = 0; leg < LEGS; leg++) {
+      if (MISSING.has(leg)) continue;
       for (let p = 0; p < PTS_PER_LEG - 1; p++) {
         const a = flat(point(frame, leg, p)), b = flat(point(frame, leg, p + 1));
         const s = clipSegment(a, b);
@@ -285,6 +288,7 @@
     }
     const [, W] = D.body_size_m;
     for (let leg = 0; leg < LEGS; leg++) {
+      if (MISSING.has(leg)) continue;
       const colour = LEG_COLOUR(leg);
       const hip = point(frame, leg, 0);
       // Mount: from the body's side to the coxa joint (the middle legs sit 0.2 m outside the box).
@@ -358,7 +362,7 @@
   const RING = 2 * D.foot_radius_m;
   function drawContactMarks(frame) {
     for (let leg = 0; leg < LEGS; leg++) {
-      if (!((D.contact[frame] >> leg) & 1)) continue;
+      if (MISSING.has(leg) || !((D.contact[frame] >> leg) & 1)) continue;
       const foot = point(frame, leg, FOOT);
       const ring = [];
       for (let k = 0; k <= 16; k++) {

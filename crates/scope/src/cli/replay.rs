@@ -124,11 +124,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             source: format!("trace {}", path.display()),
             results: Vec::new(),
             terrain: cfg.sim.terrain.clone(),
+            damage: cfg.sim.damage.clone(),
         };
         (rows, robot, meta)
     } else {
         let trials = trials_arg.unwrap_or(1);
-        let (rec, title, source, terrain) = if let Some(path) = &args.genome {
+        let (rec, title, source, world) = if let Some(path) = &args.genome {
             let best =
                 BestGenome::read(path).with_context(|| format!("--genome {}", path.display()))?;
             let mut policy = best
@@ -147,7 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 rec,
                 format!("scope replay: best {} genome", best.method),
                 source,
-                best.config.sim.terrain.clone(),
+                best.config.sim.clone(),
             )
         } else {
             let cfg = args.sim.resolve()?;
@@ -180,7 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 rec,
                 format!("scope replay: {what}"),
                 source,
-                cfg.sim.terrain.clone(),
+                cfg.sim.clone(),
             )
         };
         if let Some(path) = &args.save_trace {
@@ -195,7 +196,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 title,
                 source,
                 results: rec.results,
-                terrain,
+                terrain: world.terrain,
+                damage: world.damage,
             },
         )
     };
