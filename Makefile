@@ -4,16 +4,22 @@
 
 CARGO ?= cargo
 
-.PHONY: demo test mujoco bench lint
+.PHONY: demo test pytest mujoco bench lint
 
 ## Evolve SCOPE and the raw-input baseline on the quick preset (4 runs each, 500 generations,
 ## all cores) and write runs/quick/report.md. Re-running resumes unfinished runs.
 demo: mujoco
 	$(CARGO) run --release -p scope -- compare --preset quick --runs 4 --out runs/quick
 
-## The whole test suite (what CI runs).
+## The whole test suite (what CI runs): the Rust tests, then the Python package's (the wheel
+## built into target/pyvenv by pip, scripts/python-tests.sh).
 test: mujoco
 	$(CARGO) test --workspace
+	scripts/python-tests.sh
+
+## Only the Python package's tests.
+pytest: mujoco
+	scripts/python-tests.sh
 
 ## Criterion benches.
 bench: mujoco

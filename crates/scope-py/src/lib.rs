@@ -1,0 +1,503 @@
+//! `scope._scope`: the Python extension module of scope (PyO3, abi3 for CPython ≥ 3.9).
+//!
+//! A thin layer over the run engine ([`scope_run`]): configs ([`Config`]), the DCT block
+//! ([`compress`]), batched evaluation on Rust threads with the GIL released ([`Evaluator`]),
+//! one robot ([`Simulator`]) and the CLI's run loop ([`evolve`]). The Python package
+//! (`python/scope/`) re-exports these with docstrings and adds what is plain Python (reading
+//! run trees into pyarrow, the examples). Errors a user can cause are `ValueError` (a bad value,
+//! naming the field) or `TypeError` (a wrong type or dtype), never a crash.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use scope_run::config::{Config as RunConfig, merge_tables};
+use scope_run::evolve::{self, Outcome, RunOptions};
+use scope_run::{Eval, RunSetup};
+
+fn value_err(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A resolved, validated scope configuration (the CLI's `config.toml`).
+#[pyclass(module = "scope._scope", frozen, from_py_object)]
+#[derive(Clone)]
+struct Config {
+    inner: RunConfig,
+}
+
+impl Config {
+    fn setup(&self) -> PyResult<RunSetup> {
+        RunSetup::resolve(&self.inner).map_err(value_err)
+    }
+}
+
+#[pymethods]
+impl Config {
+    /// A built-in preset: `paper`, `quick` or `physics-16ms`.
+    #[staticmethod]
+    fn preset(name: &str) -> PyResult<Config> {
+        let inner = RunConfig::preset(name).map_err(value_err)?;
+        inner.validate().map_err(value_err)?;
+        Ok(Config { inner })
+    }
+
+    /// A config file (TOML), over the defaults.
+    #[staticmethod]
+    fn from_toml(path: PathBuf) -> PyResult<Config> {
+        let inner = RunConfig::from_file(&path).map_err(value_err)?;
+        inner.validate().map_err(value_err)?;
+        Ok(Config { inner })
+    }
+
+    /// A config from TOML text.
+    #[staticmethod]
+    fn from_toml_str(text: &str) -> PyResult<Config> {
+        let inner = RunConfig::from_toml(text, "<string>").map_err(value_err)?;
+        inner.validate().map_err(value_err)?;
+        Ok(Config { inner })
+    }
+
+    /// This config with `overrides` (a JSON object of the config's tables, e.g.
+    /// `{"run": {"method": "raw"}}`) merged in; the result is validated.
+    fn with_overrides_json(&self, overrides: &str) -> PyResult<Config> {
+        let over: toml::Table = serde_json::from_str(overrides)
+            .map_err(|e| value_err(format!("overrides: {e}")))?;
+        let mut t = self.inner.to_table();
+        merge_tables(&mut t, &over);
+        let inner = RunConfig::from_table(t, "overrides").map_err(value_err)?;
+        inner.validate().map_err(value_err)?;
+        Ok(Config { inner })
+    }
+
+    /// Genes of the policy this config evolves.
+    #[getter]
+    fn genome_len(&self) -> PyResult<usize> {
+        Ok(self.setup()?.size.genes)
+    }
+
+    /// Genes that can change the gait (fewer than `genome_len` for raw `first54`).
+    #[getter]
+    fn active_genes(&self) -> PyResult<usize> {
+        Ok(self.setup()?.size.active_genes)
+    }
+
+    /// Policy inputs per control cycle (54 for SCOPE's 6×9 block).
+    #[getter]
+    fn inputs(&self) -> PyResult<usize> {
+        Ok(self.setup()?.size.inputs)
+    }
+
+    /// The input kind (`scope`, `raw`, `open-loop`, …).
+    #[getter]
+    fn method(&self) -> String {
+        self.inner.run.method.to_string()
+    }
+
+    /// `continuous` (the paper's) or `reset`.
+    #[getter]
+    fn mode(&self) -> &'static str {
+        match self.inner.sim.mode {
+            scope_sim::TrialMode::Continuous => "continuous",
+            scope_sim::TrialMode::Reset => "reset",
+        }
+    }
+
+    /// The run seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.run.seed
+    }
+
+    /// The config as TOML (what `scope config show` prints; readable by `from_toml`).
+    fn to_toml(&self) -> String {
+        self.inner.to_toml()
+    }
+
+    /// `sha256:` of the config, as run folders record it.
+    fn hash(&self) -> String {
+        self.inner.hash()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Config(method={:?}, mode={:?}, seed={}, hash={:?})",
+            self.method(),
+            self.mode(),
+            self.inner.run.seed,
+            &self.inner.hash()[..15]
+        )
+    }
+}
+
+/// `x` (float64, N × M, row-major) → its orthonormal 2D DCT-II's top-left k1 × k2 block,
+/// row-major (as scope-dct).
+#[pyfunction]
+fn compress<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray2<'py, f64>,
+    k1: usize,
+    k2: usize,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (n, m) = (x.shape()[0], x.shape()[1]);
+    let data: Vec<f64> = match x.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => x.as_array().iter().copied().collect(),
+    };
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        return Err(value_err(format!(
+            "x[{}, {}] = {} is not finite",
+            i / m,
+            i % m,
+            data[i]
+        )));
+    }
+    let out = py
+        .detach(|| {
+            let mut plan = scope_dct::Dct2Plan::new(n, m, k1, k2)?;
+            let mut out = vec![0.0; k1 * k2];
+            plan.process(&data, &mut out)?;
+            Ok::<_, scope_dct::DctError>(out)
+        })
+        .map_err(value_err)?;
+    Ok(PyArray1::from_vec(py, out))
+}
+
+/// The genomes of a (B, genome_len) float64 array, checked.
+fn genomes_of(g: &PyReadonlyArray2<'_, f64>, len: usize) -> PyResult<Vec<Vec<f64>>> {
+    let a = g.as_array();
+    if a.ncols() != len {
+        return Err(value_err(format!(
+            "genomes: shape ({}, {}), the config's genome has {len} genes: need (B, {len})",
+            a.nrows(),
+            a.ncols()
+        )));
+    }
+    let mut out = Vec::with_capacity(a.nrows());
+    for (i, row) in a.rows().into_iter().enumerate() {
+        if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+            return Err(value_err(format!(
+                "genomes[{i}, {j}] = {} is not finite",
+                row[j]
+            )));
+        }
+        out.push(row.to_vec());
+    }
+    Ok(out)
+}
+
+/// The per-trial records as a dict of numpy arrays.
+fn details<'py>(py: Python<'py>, evals: &[Eval]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let col = |f: fn(&Eval) -> f64| PyArray1::from_vec(py, evals.iter().map(f).collect());
+    d.set_item("distance_m", col(|e| e.fitness))?;
+    d.set_item("raw_distance_m", col(|e| e.trial.distance_m))?;
+    d.set_item("height_min_m", col(|e| e.trial.height_min_m))?;
+    d.set_item("height_max_m", col(|e| e.trial.height_max_m))?;
+    let b = |f: fn(&Eval) -> bool| PyArray1::from_vec(py, evals.iter().map(f).collect());
+    d.set_item("tipped_over", b(|e| e.trial.tipped_over))?;
+    d.set_item("fault", b(|e| e.trial.fault.is_some()))?;
+    d.set_item("tip_reset", b(|e| e.trial.tip_reset))?;
+    let u = |f: fn(&Eval) -> u64| PyArray1::from_vec(py, evals.iter().map(f).collect());
+    d.set_item("rate_clamps", u(|e| e.trial.rate_clamps))?;
+    d.set_item("limit_clamps", u(|e| e.trial.limit_clamps))?;
+    let reasons: Vec<String> = evals
+        .iter()
+        .map(|e| e.trial.fault.clone().unwrap_or_default())
+        .collect();
+    d.set_item("fault_reason", reasons)?;
+    Ok(d)
+}
+
+/// A pool of simulators that evaluates batches of genomes on Rust threads.
+#[pyclass(module = "scope._scope")]
+struct Evaluator {
+    setup: Arc<RunSetup>,
+    jobs: usize,
+    /// Continuous mode: one evaluator per thread, each carrying its robot from trial to trial.
+    pool: Vec<Arc<Mutex<scope_run::Evaluator>>>,
+}
+
+#[pymethods]
+impl Evaluator {
+    #[new]
+    #[pyo3(signature = (config, jobs=None, seed=None))]
+    fn new(config: &Config, jobs: Option<usize>, seed: Option<u64>) -> PyResult<Evaluator> {
+        let mut cfg = config.inner.clone();
+        if let Some(s) = seed {
+            cfg.run.seed = s;
+        }
+        if jobs == Some(0) {
+            return Err(value_err("jobs = 0: must be at least 1"));
+        }
+        let setup = Arc::new(RunSetup::resolve(&cfg).map_err(value_err)?);
+        let jobs = scope_run::pool::threads(jobs);
+        let pool = if cfg.sim.mode == scope_sim::TrialMode::Continuous {
+            (0..jobs)
+                .map(|_| {
+                    scope_run::Evaluator::new(&setup)
+                        .map(|e| Arc::new(Mutex::new(e)))
+                        .map_err(value_err)
+                })
+                .collect::<PyResult<_>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(Evaluator { setup, jobs, pool })
+    }
+
+    /// Genes per genome.
+    #[getter]
+    fn genome_len(&self) -> usize {
+        self.setup.size.genes
+    }
+
+    /// Threads.
+    #[getter]
+    fn jobs(&self) -> usize {
+        self.jobs
+    }
+
+    /// One trial per genome; see the Python docstring.
+    #[pyo3(signature = (genomes, details=false))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        genomes: PyReadonlyArray2<'py, f64>,
+        details: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let g = genomes_of(&genomes, self.setup.size.genes)?;
+        let setup = self.setup.clone();
+        let (jobs, pool) = (self.jobs, self.pool.clone());
+        let evals = py
+            .detach(move || {
+                if pool.is_empty() {
+                    return scope_run::par_evaluate(&setup, jobs, &g);
+                }
+                // Genome i goes to simulator i mod J, each in order: deterministic for a
+                // given J.
+                let parts: Vec<Vec<usize>> = (0..pool.len())
+                    .map(|s| (s..g.len()).step_by(pool.len()).collect())
+                    .collect();
+                let results = scope_run::pool::map(pool.len(), &parts, |s, idx| {
+                    let batch: Vec<Vec<f64>> = idx.iter().map(|&i| g[i].clone()).collect();
+                    let mut ev = pool[s].lock().unwrap_or_else(|e| e.into_inner());
+                    ev.evaluate_batch(&batch)
+                });
+                let mut out: Vec<Option<Eval>> = vec![None; g.len()];
+                for (idx, r) in parts.iter().zip(results) {
+                    for (&i, e) in idx.iter().zip(r?) {
+                        out[i] = Some(e);
+                    }
+                }
+                Ok(out.into_iter().flatten().collect())
+            })
+            .map_err(value_err)?;
+        if details {
+            Ok(self::details(py, &evals)?.into_any())
+        } else {
+            let f: Vec<f64> = evals.iter().map(|e| e.fitness).collect();
+            Ok(PyArray1::from_vec(py, f).into_any())
+        }
+    }
+}
+
+/// One robot of a config, for single trials.
+#[pyclass(module = "scope._scope")]
+struct Simulator {
+    /// Behind a lock: a Python object may be shared between threads.
+    state: Mutex<SimState>,
+    genes: usize,
+}
+
+struct SimState {
+    sim: scope_sim::Simulator,
+    policy: scope_run::policy::Policy,
+}
+
+fn trial_dict<'py>(py: Python<'py>, r: &scope_sim::TrialResult) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("distance_m", r.distance_m)?;
+    d.set_item("height_min_m", r.height_min_m)?;
+    d.set_item("height_max_m", r.height_max_m)?;
+    d.set_item("tipped_over", r.tipped_over)?;
+    d.set_item("rate_clamps", r.rate_clamps)?;
+    d.set_item("limit_clamps", r.limit_clamps)?;
+    d.set_item("fault", r.fault.clone())?;
+    d.set_item("tip_reset", r.tip_reset)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    fn new(config: &Config) -> PyResult<Simulator> {
+        let setup = RunSetup::resolve(&config.inner).map_err(value_err)?;
+        let sim = setup.simulator().map_err(value_err)?;
+        let policy = setup.policy().map_err(value_err)?;
+        Ok(Simulator {
+            state: Mutex::new(SimState { sim, policy }),
+            genes: setup.size.genes,
+        })
+    }
+
+    /// One trial of a genome (the config's policy) or of constant gait parameters.
+    #[pyo3(signature = (genome=None, params=None))]
+    fn run_trial<'py>(
+        &mut self,
+        py: Python<'py>,
+        genome: Option<PyReadonlyArray1<'py, f64>>,
+        params: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let check = |what: &str, v: &[f64], len: usize| -> PyResult<()> {
+            if v.len() != len {
+                return Err(value_err(format!(
+                    "{what}: {} values, need {len}",
+                    v.len()
+                )));
+            }
+            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+                return Err(value_err(format!("{what}[{j}] = {} is not finite", v[j])));
+            }
+            Ok(())
+        };
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let st = &mut *st;
+        let r = match (genome, params) {
+            (Some(g), None) => {
+                let g = g.as_array().to_vec();
+                check("genome", &g, self.genes)?;
+                st.policy.set_genome(&g).map_err(value_err)?;
+                let (sim, policy) = (&mut st.sim, &mut st.policy);
+                py.detach(|| sim.run_trial(policy))
+            }
+            (None, Some(p)) => {
+                let p = p.as_array().to_vec();
+                check("params", &p, st.sim.robot().gait_params())?;
+                let sim = &mut st.sim;
+                py.detach(|| sim.run_trial(&mut scope_sim::ConstantGait(p)))
+            }
+            _ => return Err(value_err("give exactly one of genome= and params=")),
+        };
+        trial_dict(py, &r)
+    }
+
+    /// Trials run so far.
+    #[getter]
+    fn trials(&self) -> u64 {
+        self.lock().sim.trials()
+    }
+
+    /// The robot's legs, in order.
+    #[getter]
+    fn legs(&self) -> Vec<String> {
+        self.lock().sim.robot().legs.clone()
+    }
+
+    /// The current joint angles (rad), motor order.
+    fn joint_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.lock().sim.joint_angles())
+    }
+
+    /// The pose history the policy sees (legs × 9·frames, newest frame first), row-major.
+    fn pose_history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.lock().sim.history().as_slice().to_vec())
+    }
+}
+
+impl Simulator {
+    fn lock(&self) -> std::sync::MutexGuard<'_, SimState> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// The CLI's run loop (`scope evolve`) into `out`; returns `summary.json` as JSON text.
+#[pyfunction]
+#[pyo3(signature = (config, out, resume=false, force=false, progress=true))]
+fn evolve_json(
+    py: Python<'_>,
+    config: &Config,
+    out: PathBuf,
+    resume: bool,
+    force: bool,
+    progress: bool,
+) -> PyResult<String> {
+    let cfg = config.inner.clone();
+    let stop = Arc::new(AtomicUsize::new(0));
+    let stop2 = stop.clone();
+    let result = py.detach(move || {
+        let every = cfg.run.checkpoint_every.max(1);
+        let mut observer = |b: &evolve::BatchInfo| {
+            // Ctrl-C reaches Python only when it runs: look once per batch, and ask the run
+            // to checkpoint and stop (as SIGINT does for the CLI).
+            let interrupted = Python::attach(|py| py.check_signals().is_err());
+            if interrupted {
+                stop2.store(2, Ordering::SeqCst);
+            }
+            if progress && (b.generation.is_multiple_of(every) || b.generation == b.generations)
+            {
+                eprintln!(
+                    "gen {}/{}  best {:.3} m  mean {:.3} m",
+                    b.generation, b.generations, b.best_so_far, b.batch_mean
+                );
+            }
+        };
+        evolve::run(
+            &cfg,
+            &out,
+            RunOptions {
+                resume,
+                force,
+                stop: stop2.clone(),
+                observer: Some(&mut observer),
+            },
+        )
+    });
+    match result {
+        Ok(Outcome::Finished(s) | Outcome::AlreadyFinished(s)) => {
+            serde_json::to_string(&s).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        }
+        Err(evolve::EvolveError::Interrupted(i)) if stop.load(Ordering::SeqCst) != 0 => {
+            Err(PyKeyboardInterrupt::new_err(i.to_string()))
+        }
+        Err(e) => Err(value_err(e)),
+    }
+}
+
+/// A `best.json` / `final.json` of a run: its config (the run's effective one) and genome.
+#[pyfunction]
+fn load_genome<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Config, Bound<'py, PyArray1<f64>>)> {
+    let g = scope_run::run_folder::BestGenome::read(&path).map_err(value_err)?;
+    if g.inputs.is_some() || g.mask.is_some() {
+        return Err(value_err(format!(
+            "{}: the genome's input encoder has fitted or drawn state (a mask, projection or PCA basis), which the Python layer does not load yet",
+            path.display()
+        )));
+    }
+    g.config.validate().map_err(value_err)?;
+    Ok((Config { inner: g.config }, PyArray1::from_vec(py, g.genome)))
+}
+
+/// The MuJoCo version this extension was built against (`3.17.0`).
+#[pyfunction]
+fn mujoco_version() -> String {
+    let v = scope_sim::mujoco_rs::mujoco_c::mjVERSION_HEADER;
+    format!("{}.{}.{}", v / 1_000_000, (v / 1000) % 1000, v % 1000)
+}
+
+#[pymodule]
+fn _scope(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Config>()?;
+    m.add_class::<Evaluator>()?;
+    m.add_class::<Simulator>()?;
+    m.add_function(wrap_pyfunction!(compress, m)?)?;
+    m.add_function(wrap_pyfunction!(evolve_json, m)?)?;
+    m.add_function(wrap_pyfunction!(mujoco_version, m)?)?;
+    m.add_function(wrap_pyfunction!(load_genome, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,177 @@
+"""The Python layer against independent references: scipy's DCT, the scope CLI (bit-identical
+trials, `scope export`'s table), pycma, and bad input as ValueError/TypeError."""
+
+import fcntl
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import scope
+
+ROOT = Path(__file__).resolve().parents[2]
+BEST = ROOT / "docs/results/default-physics/best-scope.json"
+
+
+def scope_bin() -> str:
+    """The CLI built from this checkout (`SCOPE_BIN`, else target/release, else target/debug)."""
+    env = os.environ.get("SCOPE_BIN")
+    if env:
+        return env
+    for p in ("target/release/scope", "target/debug/scope"):
+        if (ROOT / p).exists():
+            return str(ROOT / p)
+    pytest.skip("no scope binary: cargo build -p scope")
+
+
+def short(cfg: scope.Config, steps: int = 120, **sim) -> scope.Config:
+    """Short trials (this tests the layer, not the gait)."""
+    return cfg.with_overrides({"sim": {"trial_steps": steps, **sim}})
+
+
+def test_compress_is_scipys_orthonormal_dct_block():
+    from scipy.fft import dctn
+
+    rng = np.random.default_rng(3)
+    for n, m, k1, k2 in [(6, 450, 6, 9), (4, 300, 2, 12), (5, 7, 5, 7)]:
+        x = rng.normal(size=(n, m))
+        ref = dctn(x, type=2, norm="ortho")[:k1, :k2].ravel()
+        z = scope.compress(x, k1, k2)
+        assert z.shape == (k1 * k2,)
+        np.testing.assert_allclose(z, ref, rtol=0, atol=1e-12)
+    # Parseval: the whole block keeps the energy.
+    x = rng.normal(size=(6, 50))
+    assert np.isclose(np.sum(scope.compress(x, 6, 50) ** 2), np.sum(x**2))
+    # A non-contiguous view is the same matrix.
+    big = rng.normal(size=(6, 100))
+    np.testing.assert_array_equal(scope.compress(big[:, ::2], 6, 9), scope.compress(big[:, ::2].copy(), 6, 9))
+
+
+def test_config_basics_and_errors_name_the_field():
+    cfg = scope.Config.preset("paper")
+    assert cfg.genome_len == 108 and cfg.active_genes == 108 and cfg.method == "scope"
+    raw = cfg.with_overrides({"run": {"method": "raw"}, "sim": {"mode": "reset"}})
+    assert raw.method == "raw" and raw.mode == "reset" and raw.genome_len > 108
+    assert scope.Config.from_toml_str(raw.to_toml()) == raw
+    with pytest.raises(ValueError, match="run.generations"):
+        cfg.with_overrides({"run": {"generations": 0}})
+    with pytest.raises(ValueError, match="metod"):
+        cfg.with_overrides({"run": {"metod": "raw"}})
+    with pytest.raises(ValueError, match="sim.push.force_n = -5"):
+        cfg.with_overrides({"sim": {"push": {"force_n": -5, "first_s": 1.0}}})
+    with pytest.raises(ValueError, match="unknown preset"):
+        scope.Config.preset("nope")
+    with pytest.raises(TypeError):
+        cfg.with_overrides([("run", 1)])
+
+
+def test_reset_mode_evaluation_is_the_clis_trial_bit_for_bit():
+    out = subprocess.run(
+        [scope_bin(), "simulate", "--genome", str(BEST), "--mode", "reset", "--trials", "1"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    cli = json.loads(out)["trials"][0]["distance_m"]
+    cfg, genome = scope.load_genome(BEST)
+    cfg = cfg.with_overrides({"sim": {"mode": "reset"}})
+    for jobs in (1, 2):
+        f = scope.Evaluator(cfg, jobs=jobs).evaluate(genome[None, :])
+        assert f.shape == (1,) and f[0] == cli, (f[0], cli)
+    r = scope.Simulator(cfg).run_trial(genome=genome)
+    assert r["distance_m"] == cli and r["fault"] is None
+
+
+def test_jobs_do_not_change_reset_mode_results_and_continuous_mode_is_deterministic():
+    cfg = short(scope.Config.preset("paper"), mode="reset")
+    g = np.random.default_rng(1).uniform(-1, 1, size=(6, cfg.genome_len))
+    one = scope.Evaluator(cfg, jobs=1).evaluate(g)
+    two = scope.Evaluator(cfg, jobs=2).evaluate(g)
+    np.testing.assert_array_equal(one, two)
+    assert len(set(one.tolist())) > 1
+    d = scope.Evaluator(cfg, jobs=2).evaluate(g, details=True)
+    np.testing.assert_array_equal(d["distance_m"], one)
+    assert d["tipped_over"].dtype == bool and d["rate_clamps"].dtype == np.uint64
+    cont = short(scope.Config.preset("paper"))
+    a = scope.Evaluator(cont, jobs=2).evaluate(g)
+    b = scope.Evaluator(cont, jobs=2).evaluate(g)
+    np.testing.assert_array_equal(a, b)
+    # Each simulator carries its robot on: a second batch differs from the first.
+    ev = scope.Evaluator(cont, jobs=2)
+    first, second = ev.evaluate(g), ev.evaluate(g)
+    assert not np.array_equal(first, second)
+
+
+def test_bad_genomes_are_errors_not_crashes():
+    cfg = short(scope.Config.preset("paper"), mode="reset")
+    ev = scope.Evaluator(cfg, jobs=1)
+    with pytest.raises(ValueError, match="108"):
+        ev.evaluate(np.zeros((2, 107)))
+    with pytest.raises(TypeError, match="float64"):
+        ev.evaluate(np.zeros((2, 108), dtype=np.float32))
+    bad = np.zeros((2, 108))
+    bad[1, 5] = np.nan
+    with pytest.raises(ValueError, match=r"genomes\[1, 5\]"):
+        ev.evaluate(bad)
+    with pytest.raises(ValueError, match="jobs = 0"):
+        scope.Evaluator(cfg, jobs=0)
+    sim = scope.Simulator(cfg)
+    with pytest.raises(ValueError, match="exactly one"):
+        sim.run_trial()
+    with pytest.raises(ValueError, match="54"):
+        sim.run_trial(params=np.zeros(3))
+    with pytest.raises(ValueError, match="not finite"):
+        scope.compress(np.full((6, 9), np.inf), 6, 9)
+    with pytest.raises(TypeError):
+        scope.compress(np.zeros((6, 9), dtype=np.int64), 6, 9)
+
+
+def test_a_pycma_loop_improves_the_mean():
+    cma = pytest.importorskip("cma")
+    cfg = short(scope.Config.preset("paper"), steps=300, mode="reset")
+    ev = scope.Evaluator(cfg, jobs=2)
+    es = cma.CMAEvolutionStrategy(np.zeros(cfg.genome_len), 0.577, {"popsize": 12, "seed": 3, "verbose": -9})
+    means = []
+    for _ in range(8):
+        x = es.ask()
+        f = ev.evaluate(np.array(x))
+        es.tell(x, (-f).tolist())
+        means.append(float(np.mean(f)))
+    assert np.mean(means[-3:]) > np.mean(means[:3]), means
+
+
+def test_evolve_writes_the_clis_run_folder_that_load_runs_reads_as_scope_export(tmp_path):
+    cfg = scope.Config.preset("paper").with_overrides(
+        {"run": {"generations": 3, "seed": 5}, "ga": {"population": 6, "tournament": 4}, "sim": {"trial_steps": 100}}
+    )
+    tree = tmp_path / "tree"
+    for arm, method in (("scope", "scope"), ("raw", "raw")):
+        for i in range(2):
+            c = cfg.with_overrides({"run": {"method": method, "seed": 5 + i}})
+            s = scope.evolve(c, tree / arm / f"run-{i:02d}", progress=False)
+            assert s["finished"] and s["evaluations"] == 6 + 2 * 3
+    # Resuming a finished run returns it as it is.
+    again = scope.evolve(cfg.with_overrides({"run": {"seed": 5}}), tree / "scope" / "run-00", resume=True)
+    assert again["best_so_far"] == json.loads((tree / "scope/run-00/summary.json").read_text())["best_so_far"]
+    out = tmp_path / "e.parquet"
+    subprocess.run([scope_bin(), "export", str(tree), "--out", str(out)], check=True, capture_output=True)
+    ref = pq.read_table(out)
+    t = scope.load_runs(tree)
+    assert t.schema.equals(ref.schema), (t.schema, ref.schema)
+    assert t.equals(ref)
+    assert t.num_rows == 4 * 12
+
+
+def test_evolve_takes_the_run_folders_lock(tmp_path):
+    cfg = scope.Config.preset("paper").with_overrides(
+        {"run": {"generations": 1}, "ga": {"population": 6, "tournament": 4}, "sim": {"trial_steps": 50}}
+    )
+    d = tmp_path / "run"
+    d.mkdir()
+    with open(d / ".lock", "a+") as f:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(ValueError, match="lock|in use|another"):
+            scope.evolve(cfg, d, progress=False)
+    assert scope.evolve(cfg, d, progress=False)["finished"]
