@@ -66,8 +66,8 @@ impl Config {
     /// This config with `overrides` (a JSON object of the config's tables, e.g.
     /// `{"run": {"method": "raw"}}`) merged in; the result is validated.
     fn with_overrides_json(&self, overrides: &str) -> PyResult<Config> {
-        let over: toml::Table = serde_json::from_str(overrides)
-            .map_err(|e| value_err(format!("overrides: {e}")))?;
+        let over: toml::Table =
+            serde_json::from_str(overrides).map_err(|e| value_err(format!("overrides: {e}")))?;
         let mut t = self.inner.to_table();
         merge_tables(&mut t, &over);
         let inner = RunConfig::from_table(t, "overrides").map_err(value_err)?;
@@ -356,10 +356,7 @@ impl Simulator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let check = |what: &str, v: &[f64], len: usize| -> PyResult<()> {
             if v.len() != len {
-                return Err(value_err(format!(
-                    "{what}: {} values, need {len}",
-                    v.len()
-                )));
+                return Err(value_err(format!("{what}: {} values, need {len}", v.len())));
             }
             if let Some(j) = v.iter().position(|x| !x.is_finite()) {
                 return Err(value_err(format!("{what}[{j}] = {} is not finite", v[j])));
@@ -439,8 +436,7 @@ fn evolve_json(
             if interrupted {
                 stop2.store(2, Ordering::SeqCst);
             }
-            if progress && (b.generation.is_multiple_of(every) || b.generation == b.generations)
-            {
+            if progress && (b.generation.is_multiple_of(every) || b.generation == b.generations) {
                 eprintln!(
                     "gen {}/{}  best {:.3} m  mean {:.3} m",
                     b.generation, b.generations, b.best_so_far, b.batch_mean
@@ -471,7 +467,10 @@ fn evolve_json(
 
 /// A `best.json` / `final.json` of a run: its config (the run's effective one) and genome.
 #[pyfunction]
-fn load_genome<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Config, Bound<'py, PyArray1<f64>>)> {
+fn load_genome<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<(Config, Bound<'py, PyArray1<f64>>)> {
     let g = scope_run::run_folder::BestGenome::read(&path).map_err(value_err)?;
     if g.inputs.is_some() || g.mask.is_some() {
         return Err(value_err(format!(

@@ -23,10 +23,22 @@ fn bench(c: &mut Criterion) {
         ("rough-heightfield", rough(RoughContact::Heightfield)),
         ("slope", Terrain::named("slope").unwrap_or_default()),
         ("steps", Terrain::named("steps").unwrap_or_default()),
-        ("slope-up-5", Terrain::at_level("slope-up", 5).unwrap_or_default()),
-        ("slope-down-5", Terrain::at_level("slope-down", 5).unwrap_or_default()),
-        ("steps-up-5", Terrain::at_level("steps-up", 5).unwrap_or_default()),
-        ("steps-down-5", Terrain::at_level("steps-down", 5).unwrap_or_default()),
+        (
+            "slope-up-5",
+            Terrain::at_level("slope-up", 5).unwrap_or_default(),
+        ),
+        (
+            "slope-down-5",
+            Terrain::at_level("slope-down", 5).unwrap_or_default(),
+        ),
+        (
+            "steps-up-5",
+            Terrain::at_level("steps-up", 5).unwrap_or_default(),
+        ),
+        (
+            "steps-down-5",
+            Terrain::at_level("steps-down", 5).unwrap_or_default(),
+        ),
     ];
     for (name, terrain) in grounds {
         let cfg = SimConfig {
@@ -38,7 +50,9 @@ fn bench(c: &mut Criterion) {
             eprintln!("{name}: the simulator does not load");
             continue;
         };
-        g.bench_function(name, |b| b.iter(|| sim.run_trial(&mut tripod_gait()).distance_m));
+        g.bench_function(name, |b| {
+            b.iter(|| sim.run_trial(&mut tripod_gait()).distance_m)
+        });
     }
     g.finish();
 }
