@@ -42,3 +42,33 @@ out["per_trial_ms_cli_best"] = 1000 * out["cli_simulate_best_s"] / n
 out["python_vs_cli"] = out["evaluate_best_jobs1_s"] / out["cli_simulate_best_s"]
 out["speedup_jobs2"] = out["evaluate_jobs1_s"] / out["evaluate_jobs2_s"]
 print(json.dumps(out, indent=1))
+
+# The Gymnasium environment's step: single and vector (N = 16), against the CLI loop's cost per
+# control step (a trial of the same genome above: `per_trial_ms_cli_best` / 470).
+import gymnasium as gym  # noqa: E402
+
+env = gym.make("scope/Mantis-v0")
+env.reset(seed=1)
+acts = np.random.default_rng(2).uniform(-1, 1, size=(4700, 54))
+t0 = time.perf_counter()
+for a in acts:
+    _, _, te, tr, _ = env.step(a)
+    if te or tr:
+        env.reset()
+single = 4700 / (time.perf_counter() - t0)
+vec = gym.make_vec("scope/Mantis-v0", num_envs=16, vectorization_mode="vector_entry_point")
+vec.reset(seed=1)
+va = np.random.default_rng(3).uniform(-1, 1, size=(470, 16, 54))
+t0 = time.perf_counter()
+for a in va:
+    vec.step(a)
+vector = 470 * 16 / (time.perf_counter() - t0)
+cli_steps = 470 / (out["per_trial_ms_cli_best"] / 1000)
+env_out = {
+    "env_steps_per_s_single": single,
+    "env_steps_per_s_vector16": vector,
+    "cli_control_steps_per_s": cli_steps,
+    "single_vs_cli": single / cli_steps,
+    "vector16_vs_cli": vector / cli_steps,
+}
+print(json.dumps(env_out, indent=1))

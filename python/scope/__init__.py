@@ -272,3 +272,11 @@ def load_genome(path: Union[str, _Path]) -> "tuple[Config, _np.ndarray]":
     config and the genes, ready for :class:`Evaluator` or :class:`Simulator`."""
     c, g = _scope.load_genome(str(path))
     return Config(c), g
+
+# With Gymnasium installed, `import scope` registers scope/Mantis-v0 and scope/Quadruped-v0
+# (Gymnasium 1.x no longer loads plugins by itself; `gymnasium.make("scope.envs:scope/Mantis-v0")`
+# works without importing scope first).
+import importlib.util as _ilu  # noqa: E402
+
+if _ilu.find_spec("gymnasium") is not None:
+    from . import envs as _envs  # noqa: E402,F401

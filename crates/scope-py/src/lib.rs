@@ -465,6 +465,345 @@ fn evolve_json(
     }
 }
 
+/// The observation an environment gives.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ObsKind {
+    /// The config's policy inputs (SCOPE's 54 DCT coefficients).
+    Encoded,
+    /// The whole pose history (legs × 9·frames, row-major).
+    Raw,
+}
+
+/// One robot driven one control step at a time: the state behind a Gymnasium environment.
+struct EnvCore {
+    sim: scope_sim::Simulator,
+    policy: scope_run::policy::Policy,
+    setup: RunSetup,
+    obs: ObsKind,
+    /// Per gait parameter: the action's [−1, 1] maps to `mid + half·a`.
+    mid: Vec<f64>,
+    half: Vec<f64>,
+    params: Vec<f64>,
+    last_distance: f64,
+    done: bool,
+    /// The observation, recomputed only when the pose history changes (once per cycle).
+    obs_cache: Vec<f64>,
+}
+
+impl EnvCore {
+    fn new(cfg: &RunConfig, obs: ObsKind, seed: u64) -> Result<EnvCore, String> {
+        let mut cfg = cfg.clone();
+        cfg.run.seed = seed;
+        // An episode is one trial from the keyframe.
+        cfg.sim.mode = scope_sim::TrialMode::Reset;
+        let setup = RunSetup::resolve(&cfg).map_err(|e| e.to_string())?;
+        let sim = setup.simulator().map_err(|e| e.to_string())?;
+        let policy = setup.policy().map_err(|e| e.to_string())?;
+        let (mut mid, mut half) = (Vec::new(), Vec::new());
+        for [lo, hi] in &sim.robot().limits_rad {
+            let (m, h) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            // phase: π·a; amplitude: half the control range·a; offset: its middle + half·a.
+            mid.extend([0.0, 0.0, m]);
+            half.extend([std::f64::consts::PI, h, h]);
+        }
+        let n = mid.len();
+        Ok(EnvCore {
+            sim,
+            policy,
+            setup,
+            obs,
+            mid,
+            half,
+            params: vec![0.0; n],
+            last_distance: 0.0,
+            done: true,
+            obs_cache: Vec::new(),
+        })
+    }
+
+    fn observation(&mut self) -> Vec<f64> {
+        self.obs_cache = match self.obs {
+            ObsKind::Encoded => self.policy.encode(self.sim.history()).to_vec(),
+            ObsKind::Raw => self.sim.history().as_slice().to_vec(),
+        };
+        self.obs_cache.clone()
+    }
+
+    fn obs_len(&self) -> usize {
+        match self.obs {
+            ObsKind::Encoded => self.setup.size.inputs,
+            ObsKind::Raw => self.sim.history().as_slice().len(),
+        }
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<f64>, String> {
+        if let Some(s) = seed {
+            *self = EnvCore::new(&self.setup.config, self.obs, s)?;
+        }
+        self.last_distance = 0.0;
+        self.done = false;
+        if let Some(r) = self.sim.start_trial() {
+            self.done = true;
+            return Err(r.fault.unwrap_or_else(|| "the trial ended at once".into()));
+        }
+        Ok(self.observation())
+    }
+
+    /// (obs, reward, terminated, truncated, distance, step, fault)
+    fn step(&mut self, action: &[f64]) -> Result<Step, String> {
+        if action.len() != self.params.len() {
+            return Err(format!(
+                "action: {} values, need {} (3 per motor)",
+                action.len(),
+                self.params.len()
+            ));
+        }
+        if self.done {
+            self.reset(None)?;
+        }
+        for (i, a) in action.iter().enumerate() {
+            // Outside [−1, 1] is clipped, as a Box space's bounds say.
+            let a = if a.is_finite() { a.clamp(-1.0, 1.0) } else { 0.0 };
+            self.params[i] = self.mid[i] + self.half[i] * a;
+        }
+        let o = self.sim.step_trial(&self.params).map_err(|e| e.to_string())?;
+        let fault = o.finished.as_ref().and_then(|r| r.fault.clone());
+        let terminated = o.tipped_over || fault.is_some();
+        let truncated = !terminated && o.finished.is_some();
+        let reward = o.distance_m - self.last_distance;
+        self.last_distance = o.distance_m;
+        self.done = terminated || truncated;
+        // Tipped over mid-trial: the episode ends here; the next reset (or step) starts a new one.
+        // The history (hence the observation) changes only with a frame or a new trial.
+        let obs = if o.frame || o.step == 0 || self.obs_cache.is_empty() {
+            self.observation()
+        } else {
+            self.obs_cache.clone()
+        };
+        Ok(Step {
+            obs,
+            reward,
+            terminated,
+            truncated,
+            distance_m: o.distance_m,
+            step: o.step,
+            frame: o.frame,
+            fault: fault.unwrap_or_default(),
+        })
+    }
+}
+
+struct Step {
+    obs: Vec<f64>,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    distance_m: f64,
+    step: usize,
+    frame: bool,
+    fault: String,
+}
+
+fn obs_kind(obs: &str) -> PyResult<ObsKind> {
+    match obs {
+        "scope" => Ok(ObsKind::Encoded),
+        "raw" => Ok(ObsKind::Raw),
+        other => Err(value_err(format!(
+            "obs = {other:?}: allowed are \"scope\" (the config's policy inputs) and \"raw\" (the pose history)"
+        ))),
+    }
+}
+
+fn info<'py>(py: Python<'py>, s: &Step) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("distance_m", s.distance_m)?;
+    d.set_item("step", s.step)?;
+    d.set_item("frame", s.frame)?;
+    d.set_item("fault", s.fault.clone())?;
+    Ok(d)
+}
+
+/// One robot, stepped one 32 ms control step at a time (`scope.envs.MantisEnv`'s core).
+#[pyclass(module = "scope._scope")]
+struct Env {
+    core: Mutex<EnvCore>,
+}
+
+#[pymethods]
+impl Env {
+    #[new]
+    #[pyo3(signature = (config, obs="scope", seed=0))]
+    fn new(config: &Config, obs: &str, seed: u64) -> PyResult<Env> {
+        let core = EnvCore::new(&config.inner, obs_kind(obs)?, seed).map_err(value_err)?;
+        Ok(Env {
+            core: Mutex::new(core),
+        })
+    }
+
+    /// Length of an observation.
+    #[getter]
+    fn obs_len(&self) -> usize {
+        self.core.lock().unwrap_or_else(|e| e.into_inner()).obs_len()
+    }
+
+    /// Length of an action (3 per motor).
+    #[getter]
+    fn action_len(&self) -> usize {
+        self.core.lock().unwrap_or_else(|e| e.into_inner()).params.len()
+    }
+
+    /// Control steps per episode.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        let c = self.core.lock().unwrap_or_else(|e| e.into_inner());
+        c.setup.config.sim.trial_steps
+    }
+
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
+        let c = &mut *guard;
+        let obs = py.detach(|| c.reset(seed)).map_err(value_err)?;
+        Ok(PyArray1::from_vec(py, obs))
+    }
+
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
+        let a = action.as_array().to_vec();
+        let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
+        let c = &mut *guard;
+        let s = py.detach(|| c.step(&a)).map_err(value_err)?;
+        let i = info(py, &s)?;
+        Ok((PyArray1::from_vec(py, s.obs), s.reward, s.terminated, s.truncated, i))
+    }
+}
+
+/// N robots stepped together on Rust threads, with next-step autoreset (Gymnasium's vector
+/// convention): the step after an episode ends resets that robot and returns its first
+/// observation with reward 0.
+#[pyclass(module = "scope._scope")]
+struct VecEnv {
+    cores: Vec<Arc<Mutex<EnvCore>>>,
+    needs_reset: Mutex<Vec<bool>>,
+    jobs: usize,
+}
+
+type VecStep<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
+#[pymethods]
+impl VecEnv {
+    #[new]
+    #[pyo3(signature = (config, num_envs, obs="scope", seed=0, jobs=None))]
+    fn new(config: &Config, num_envs: usize, obs: &str, seed: u64, jobs: Option<usize>) -> PyResult<VecEnv> {
+        if num_envs == 0 {
+            return Err(value_err("num_envs = 0: must be at least 1"));
+        }
+        let kind = obs_kind(obs)?;
+        let cores = (0..num_envs)
+            .map(|i| {
+                EnvCore::new(&config.inner, kind, seed.wrapping_add(i as u64))
+                    .map(|c| Arc::new(Mutex::new(c)))
+                    .map_err(value_err)
+            })
+            .collect::<PyResult<_>>()?;
+        Ok(VecEnv {
+            cores,
+            needs_reset: Mutex::new(vec![false; num_envs]),
+            jobs: scope_run::pool::threads(jobs),
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.cores.len()
+    }
+
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyAny>> {
+        let cores = self.cores.clone();
+        let obs: Vec<Result<Vec<f64>, String>> = py.detach(|| {
+            scope_run::pool::map(self.jobs, &cores, |i, c| {
+                let mut c = c.lock().unwrap_or_else(|e| e.into_inner());
+                c.reset(seed.map(|s| s.wrapping_add(i as u64)))
+            })
+        });
+        let obs: Vec<Vec<f64>> = obs.into_iter().collect::<Result<_, _>>().map_err(value_err)?;
+        self.needs_reset
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter_mut()
+            .for_each(|r| *r = false);
+        numpy::PyArray2::from_vec2(py, &obs)
+            .map(|a| a.into_any())
+            .map_err(value_err)
+    }
+
+    fn step<'py>(&self, py: Python<'py>, actions: PyReadonlyArray2<'py, f64>) -> PyResult<VecStep<'py>> {
+        let a = actions.as_array();
+        if a.nrows() != self.cores.len() {
+            return Err(value_err(format!(
+                "actions: {} rows, need one per environment ({})",
+                a.nrows(),
+                self.cores.len()
+            )));
+        }
+        let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
+        let resets = self.needs_reset.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let cores = self.cores.clone();
+        let items: Vec<usize> = (0..cores.len()).collect();
+        let out: Vec<Result<(Step, bool), String>> = py.detach(|| {
+            scope_run::pool::map(self.jobs, &items, |_, &i| {
+                let mut c = cores[i].lock().unwrap_or_else(|e| e.into_inner());
+                if resets[i] {
+                    let obs = c.reset(None)?;
+                    return Ok((
+                        Step {
+                            obs,
+                            reward: 0.0,
+                            terminated: false,
+                            truncated: false,
+                            distance_m: 0.0,
+                            step: 0,
+                            frame: false,
+                            fault: String::new(),
+                        },
+                        true,
+                    ));
+                }
+                c.step(&rows[i]).map(|s| (s, false))
+            })
+        });
+        let out: Vec<(Step, bool)> = out.into_iter().collect::<Result<_, _>>().map_err(value_err)?;
+        {
+            let mut nr = self.needs_reset.lock().unwrap_or_else(|e| e.into_inner());
+            for (i, (s, _)) in out.iter().enumerate() {
+                nr[i] = s.terminated || s.truncated;
+            }
+        }
+        let obs: Vec<Vec<f64>> = out.iter().map(|(s, _)| s.obs.clone()).collect();
+        let info = PyDict::new(py);
+        info.set_item("distance_m", PyArray1::from_vec(py, out.iter().map(|(s, _)| s.distance_m).collect()))?;
+        info.set_item("step", PyArray1::from_vec(py, out.iter().map(|(s, _)| s.step as u64).collect()))?;
+        info.set_item("autoreset", PyArray1::from_vec(py, out.iter().map(|(_, r)| *r).collect()))?;
+        Ok((
+            numpy::PyArray2::from_vec2(py, &obs).map_err(value_err)?.into_any(),
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.reward).collect()),
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.terminated).collect()),
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.truncated).collect()),
+            info,
+        ))
+    }
+}
+
 /// A `best.json` / `final.json` of a run: its config (the run's effective one) and genome.
 #[pyfunction]
 fn load_genome<'py>(
@@ -494,6 +833,8 @@ fn _scope(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Config>()?;
     m.add_class::<Evaluator>()?;
     m.add_class::<Simulator>()?;
+    m.add_class::<Env>()?;
+    m.add_class::<VecEnv>()?;
     m.add_function(wrap_pyfunction!(compress, m)?)?;
     m.add_function(wrap_pyfunction!(evolve_json, m)?)?;
     m.add_function(wrap_pyfunction!(mujoco_version, m)?)?;

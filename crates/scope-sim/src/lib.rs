@@ -70,7 +70,7 @@ pub use model::{
 };
 pub use push::{Push, PushDirection};
 pub use randomize::Randomize;
-pub use sim::{SimSnapshot, Simulator, TrialResult, silence_mujoco_log};
+pub use sim::{SimSnapshot, Simulator, StepOutcome, TrialResult, silence_mujoco_log};
 pub use terrain::{
     CONTACT_PLANE_BODY, LEVELLED_KINDS, ROUGH_M_PER_LEVEL, RoughContact, SLOPE_DEG_PER_LEVEL,
     STEP_M_PER_LEVEL, TERRAIN_HALF_EXTENT_M, TERRAIN_LEVELS, TERRAIN_PERIOD_M, Terrain,

@@ -144,9 +144,35 @@ pub struct Simulator {
     lock_angles: Vec<f64>,
     /// `sim.latency_steps`: the last `latency_steps + 1` readings (sensor clock, angles).
     delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
+    /// A trial driven step by step ([`Simulator::step_trial`]), while it lasts.
+    stepping: Option<TrialState>,
     /// The ground's surface (heights and gradients for rough ground's contact planes and the
     /// fault check).
     surface: crate::terrain::Surface,
+}
+
+/// What one control step of [`Simulator::step_trial`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepOutcome {
+    /// The step's index within its trial (0-based).
+    pub step: usize,
+    /// The distance from the trial's start after the step, m (0 after a fault).
+    pub distance_m: f64,
+    /// The body is tipped over now (up axis below `tip_threshold`).
+    pub tipped_over: bool,
+    /// A frame was pushed into the pose history in this step (the last read step of a cycle).
+    pub frame: bool,
+    /// The trial's result, when it ended with this step (its last step, or a fault).
+    pub finished: Option<TrialResult>,
+}
+
+/// A trial in progress: its number, start, running result and the next control step.
+#[derive(Clone, Debug)]
+struct TrialState {
+    trial: u64,
+    p0: [f64; 3],
+    res: TrialResult,
+    step: usize,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -271,6 +297,7 @@ impl Simulator {
             push_heading: 0.0,
             lock_angles: Vec::new(),
             delayed: std::collections::VecDeque::new(),
+            stepping: None,
             surface: crate::terrain::Surface::new(&cfg.terrain),
         };
         sim.history.clear();
@@ -454,6 +481,75 @@ impl Simulator {
         probe: &mut Vec<Probe>,
     ) -> TrialResult {
         self.run(ctrl, None, Some(probe))
+    }
+
+    /// Starts a trial driven one control step at a time ([`Simulator::step_trial`]), as
+    /// [`Simulator::run_trial`] starts one (the mode's reset, the trial's number). A trial in
+    /// progress is dropped. `Some` is a trial that ended at once (a randomised world that does
+    /// not load).
+    pub fn start_trial(&mut self) -> Option<TrialResult> {
+        self.stepping = None;
+        match self.begin_trial() {
+            Ok(st) => {
+                self.stepping = Some(st);
+                None
+            }
+            Err(res) => Some(res),
+        }
+    }
+
+    /// One control step of the trial [`Simulator::start_trial`] started (starting one if none
+    /// is in progress), with `params` as the gait parameters in force from this step on (3 per
+    /// motor; the controller's output, which a trial run by [`Simulator::run_trial`] gets once
+    /// per cycle). The same steps with the same parameters are the same trial as
+    /// `run_trial`'s, bit for bit. Errors for a wrong number of parameters.
+    pub fn step_trial(&mut self, params: &[f64]) -> Result<StepOutcome, SimError> {
+        if params.len() != self.params.len() {
+            return Err(SimError::config(
+                "params",
+                params.len(),
+                format!("need {} gait parameters (3 per motor)", self.params.len()),
+            ));
+        }
+        if self.stepping.is_none()
+            && let Some(res) = self.start_trial()
+        {
+            return Ok(StepOutcome {
+                step: 0,
+                distance_m: 0.0,
+                tipped_over: false,
+                frame: false,
+                finished: Some(res),
+            });
+        }
+        let Some(mut st) = self.stepping.take() else {
+            return Err(SimError::Snapshot("no trial in progress".into()));
+        };
+        self.params.copy_from_slice(params);
+        let c = st.step % self.cfg.cycle_steps();
+        let frame = c + 1 == self.cfg.read_steps;
+        match self.control_step(&mut st, None, None) {
+            Err(res) => Ok(StepOutcome {
+                step: st.step - 1,
+                distance_m: 0.0,
+                tipped_over: res.tipped_over,
+                frame,
+                finished: Some(res),
+            }),
+            Ok(()) => {
+                let out = StepOutcome {
+                    step: st.step - 1,
+                    distance_m: st.res.distance_m,
+                    tipped_over: self.up_z() < self.cfg.tip_threshold,
+                    frame,
+                    finished: (st.step >= self.cfg.trial_steps).then(|| st.res.clone()),
+                };
+                if out.finished.is_none() {
+                    self.stepping = Some(st);
+                }
+                Ok(out)
+            }
+        }
     }
 
     /// Holds the current targets for `steps` control steps, with no controller and no frames
@@ -673,13 +769,32 @@ impl Simulator {
         mut trace: Option<&mut Vec<TraceRow>>,
         mut probe: Option<&mut Vec<Probe>>,
     ) -> TrialResult {
+        let mut st = match self.begin_trial() {
+            Ok(st) => st,
+            Err(res) => return res,
+        };
+        for _ in 0..self.cfg.trial_steps {
+            if let Err(res) = self.control_step(&mut st, Some(&mut *ctrl), probe.as_deref_mut()) {
+                return res;
+            }
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.push(self.trace_row(st.trial, st.step - 1, st.res.distance_m));
+            }
+        }
+        st.res
+    }
+
+    /// The start of a trial: the mode's reset (or continuous mode's tip reset and recentring),
+    /// the trial's number and start, the locked joints' angles. `Err` is a trial that ended at
+    /// once (a randomised world that does not load).
+    fn begin_trial(&mut self) -> Result<TrialState, TrialResult> {
         let mut tip_reset = false;
         match self.cfg.mode {
             TrialMode::Reset => {
                 if let Err(e) = self.draw_world() {
                     self.trials += 1;
                     self.faults += 1;
-                    return TrialResult {
+                    return Err(TrialResult {
                         distance_m: 0.0,
                         height_min_m: 0.0,
                         height_max_m: 0.0,
@@ -688,7 +803,7 @@ impl Simulator {
                         limit_clamps: 0,
                         fault: Some(format!("the trial's drawn world does not load: {e}")),
                         tip_reset: false,
-                    };
+                    });
                 }
                 self.reset_to_keyframe(0.0);
                 // Nothing of the previous trial reaches the controller: the history, the
@@ -711,7 +826,7 @@ impl Simulator {
         let trial = self.trials;
         self.trials += 1;
         let (p0, _) = self.body_pose();
-        let mut res = TrialResult {
+        let res = TrialResult {
             distance_m: 0.0,
             height_min_m: p0[2],
             height_max_m: p0[2],
@@ -732,103 +847,122 @@ impl Simulator {
             }
             self.lock_angles = lock;
         }
+        Ok(TrialState {
+            trial,
+            p0,
+            res,
+            step: 0,
+        })
+    }
+
+    /// Control step `st.step` of the trial: the CPG targets (tracking steps), pushes, physics,
+    /// and at the end of the read steps a frame for the pose history and, with `ctrl`, new gait
+    /// parameters (without one, the parameters in force stay). `Err` is the trial ended by a
+    /// fault.
+    fn control_step(
+        &mut self,
+        st: &mut TrialState,
+        ctrl: Option<&mut dyn Controller>,
+        probe: Option<&mut Vec<Probe>>,
+    ) -> Result<(), TrialResult> {
+        let step = st.step;
+        st.step += 1;
         let cycle = self.cfg.cycle_steps();
         let read = self.cfg.read_steps;
         let rate = self.cfg.rate_limit_deg.to_radians();
         let f_hz = self.cfg.frequency_hz;
         let cdt = self.cfg.control_dt_s;
-        for step in 0..self.cfg.trial_steps {
-            let c = step % cycle;
-            read_angles(&self.data, &self.lay, &mut self.start);
-            if c >= read {
-                let t = self.data.time();
-                let start = &self.start;
-                let tg = &mut self.cpg;
-                for i in 0..tg.len() {
-                    if self.lay.locked[i] {
-                        // A locked joint ignores the gait (no command, so no clamp).
-                        tg[i] = self.lock_angles[i];
-                        continue;
-                    }
-                    let raw = cpg_target(&self.params, i, f_hz, t);
-                    let r = raw.clamp(start[i] - rate, start[i] + rate);
-                    if r != raw {
-                        res.rate_clamps += 1;
-                    }
-                    let [lo, hi] = self.limits[i];
-                    let l = r.clamp(lo, hi);
-                    if l != r {
-                        res.limit_clamps += 1;
-                    }
-                    tg[i] = l;
+        let res = &mut st.res;
+        let c = step % cycle;
+        read_angles(&self.data, &self.lay, &mut self.start);
+        if c >= read {
+            let t = self.data.time();
+            let start = &self.start;
+            let tg = &mut self.cpg;
+            for i in 0..tg.len() {
+                if self.lay.locked[i] {
+                    // A locked joint ignores the gait (no command, so no clamp).
+                    tg[i] = self.lock_angles[i];
+                    continue;
                 }
-                self.targets.copy_from_slice(&self.cpg);
-                if let Some(p) = probe.as_deref_mut() {
-                    p.push(Probe {
-                        measured: self.start.clone(),
-                        commanded: self.cpg.clone(),
-                    });
+                let raw = cpg_target(&self.params, i, f_hz, t);
+                let r = raw.clamp(start[i] - rate, start[i] + rate);
+                if r != raw {
+                    res.rate_clamps += 1;
                 }
-            }
-            if self.cfg.push.is_some() {
-                self.push(step as f64 * cdt);
-            }
-            let fault = self.physics_step();
-            self.clock_s += cdt;
-            if let Some(f) = fault {
-                return self.end_with_fault(res, f);
-            }
-            let latency = self.cfg.latency_steps;
-            if latency > 0 {
-                // Keep the last L + 1 readings; the frame takes the oldest (L steps ago).
-                let mut q = if self.delayed.len() > latency {
-                    self.delayed.pop_front().map(|(_, q)| q).unwrap_or_default()
-                } else {
-                    vec![0.0; self.q.len()]
-                };
-                q.resize(self.q.len(), 0.0);
-                read_angles(&self.data, &self.lay, &mut q);
-                self.delayed.push_back((self.clock_s, q));
-            }
-            if c == read - 1 {
-                let mut clock = self.clock_s;
-                if let Some((t, q)) = self.delayed.front().filter(|_| latency > 0) {
-                    clock = *t;
-                    self.q.copy_from_slice(q);
-                } else {
-                    read_angles(&self.data, &self.lay, &mut self.q);
+                let [lo, hi] = self.limits[i];
+                let l = r.clamp(lo, hi);
+                if l != r {
+                    res.limit_clamps += 1;
                 }
-                let sigma = self.cfg.sensor_noise_rad;
-                if sigma > 0.0 {
-                    for q in self.q.iter_mut() {
-                        let n: f64 = StandardNormal.sample(&mut self.sensor_rng);
-                        *q += sigma * n;
-                    }
-                }
-                let frame = self
-                    .sensor
-                    .frame(clock, &self.q, self.lay.robot.joints_per_leg());
-                self.history.push_frame(&frame);
-                ctrl.gait_params(&self.history, &mut self.params);
-                if let Some(k) = self.params.iter().position(|v| !v.is_finite()) {
-                    let f = format!("controller output p{k} = {} is not finite", self.params[k]);
-                    self.params.fill(0.0);
-                    return self.end_with_fault(res, f);
-                }
+                tg[i] = l;
             }
-            let (pos, _) = self.body_pose();
-            res.height_min_m = res.height_min_m.min(pos[2]);
-            res.height_max_m = res.height_max_m.max(pos[2]);
-            if self.up_z() < self.cfg.tip_threshold {
-                res.tipped_over = true;
+            self.targets.copy_from_slice(&self.cpg);
+            if let Some(p) = probe {
+                p.push(Probe {
+                    measured: self.start.clone(),
+                    commanded: self.cpg.clone(),
+                });
             }
-            let dist = ((pos[0] - p0[0]).powi(2) + (pos[1] - p0[1]).powi(2)).sqrt();
-            if let Some(tr) = trace.as_deref_mut() {
-                tr.push(self.trace_row(trial, step, dist));
-            }
-            res.distance_m = dist;
         }
-        res
+        if self.cfg.push.is_some() {
+            self.push(step as f64 * cdt);
+        }
+        let fault = self.physics_step();
+        self.clock_s += cdt;
+        if let Some(f) = fault {
+            return Err(self.end_with_fault(st.res.clone(), f));
+        }
+        let latency = self.cfg.latency_steps;
+        if latency > 0 {
+            // Keep the last L + 1 readings; the frame takes the oldest (L steps ago).
+            let mut q = if self.delayed.len() > latency {
+                self.delayed.pop_front().map(|(_, q)| q).unwrap_or_default()
+            } else {
+                vec![0.0; self.q.len()]
+            };
+            q.resize(self.q.len(), 0.0);
+            read_angles(&self.data, &self.lay, &mut q);
+            self.delayed.push_back((self.clock_s, q));
+        }
+        if c == read - 1 {
+            let mut clock = self.clock_s;
+            if let Some((t, q)) = self.delayed.front().filter(|_| latency > 0) {
+                clock = *t;
+                self.q.copy_from_slice(q);
+            } else {
+                read_angles(&self.data, &self.lay, &mut self.q);
+            }
+            let sigma = self.cfg.sensor_noise_rad;
+            if sigma > 0.0 {
+                for q in self.q.iter_mut() {
+                    let n: f64 = StandardNormal.sample(&mut self.sensor_rng);
+                    *q += sigma * n;
+                }
+            }
+            let frame = self
+                .sensor
+                .frame(clock, &self.q, self.lay.robot.joints_per_leg());
+            self.history.push_frame(&frame);
+            if let Some(ctrl) = ctrl {
+                ctrl.gait_params(&self.history, &mut self.params);
+            }
+            if let Some(k) = self.params.iter().position(|v| !v.is_finite()) {
+                let f = format!("controller output p{k} = {} is not finite", self.params[k]);
+                self.params.fill(0.0);
+                return Err(self.end_with_fault(st.res.clone(), f));
+            }
+        }
+        let (pos, _) = self.body_pose();
+        let res = &mut st.res;
+        res.height_min_m = res.height_min_m.min(pos[2]);
+        res.height_max_m = res.height_max_m.max(pos[2]);
+        if self.up_z() < self.cfg.tip_threshold {
+            res.tipped_over = true;
+        }
+        let p0 = st.p0;
+        res.distance_m = ((pos[0] - p0[0]).powi(2) + (pos[1] - p0[1]).powi(2)).sqrt();
+        Ok(())
     }
 
     /// `sim.push` at the control step starting at trial time `t`: sets (or clears) the force

@@ -942,3 +942,36 @@ fn a_randomised_world_is_drawn_per_trial_from_the_seeded_stream() {
     let d1 = sim(none).run_trial(&mut tripod_gait()).distance_m;
     assert_eq!(d0.to_bits(), d1.to_bits());
 }
+
+#[test]
+fn a_trial_stepped_one_control_step_at_a_time_is_run_trials_trial() {
+    let cfg = SimConfig {
+        mode: TrialMode::Reset,
+        trial_steps: 300,
+        ..SimConfig::default()
+    };
+    let whole = sim(cfg.clone()).run_trial(&mut tripod_gait());
+    let mut s = sim(cfg);
+    let p = tripod_gait().0;
+    assert_eq!(s.start_trial(), None);
+    let mut frames = 0;
+    let mut last = None;
+    for k in 0..300 {
+        let o = s.step_trial(&p).unwrap();
+        assert_eq!(o.step, k);
+        frames += o.frame as usize;
+        if let Some(r) = o.finished {
+            assert_eq!(k, 299);
+            last = Some(r);
+        }
+    }
+    let last = last.unwrap();
+    assert_eq!(last.distance_m.to_bits(), whole.distance_m.to_bits());
+    assert_eq!(last, whole);
+    // A frame at the end of each cycle's read step: steps 0, 98, 196, 294.
+    assert_eq!(frames, 4);
+    // The next step starts the next trial (reset mode: the same trial again).
+    let o = s.step_trial(&p).unwrap();
+    assert_eq!(o.step, 0);
+    assert!(s.step_trial(&p[..3]).unwrap_err().to_string().contains("sim.params = 3"));
+}

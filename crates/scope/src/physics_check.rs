@@ -8,7 +8,7 @@
 //! | reference gait | mean distance of 3 reset-mode trials of the model's reference gait (the tripod for the Mantis) | 5% |
 //! | standing height | body height held in the keyframe pose, mean over the last second of 5 s | 5% |
 //! | stand gait | body height at the end of one reset-mode trial of the stand gait (every joint driven from the keyframe to the middle of its control range and held): a slow move under the robot's whole weight, which the other metrics lack; every foot must touch the ground at the end in both | 5% |
-//! | random genomes q25 / median / q75 | distance quartiles of seeded random genomes (U(−1, 1), continuous mode: the GA's generation 0 of seed `seed` for `scope` and for `raw`, pooled), paired: each of the setting's trials starts from the state the reference's trial started from | 5% |
+//! | random genomes q25 / median / q75 | distance quartiles of seeded random genomes (U(−1, 1), continuous mode — reset mode on a pyramid or a randomised world, which need it: the GA's generation 0 of seed `seed` for `scope` and for `raw`, pooled), paired: each of the setting's trials starts from the state the reference's trial started from | 5% |
 //! | each evolved genome | mean distance of 3 reset-mode trials of a `best.json` (by default the reproduction's `docs/results/best-scope.json` and `best-raw.json`, built in) | 10% |
 //!
 //! Why paired: in continuous mode each trial starts where the last one left the robot, so two
@@ -445,7 +445,11 @@ fn population(
     let mut cfg = base.clone();
     cfg.run.method = method;
     cfg.run.seed = seed;
-    cfg.sim.mode = TrialMode::Continuous;
+    // Continuous mode, the GA's; a world that needs reset mode (a pyramid, a randomised world)
+    // keeps it, and the pairing is then moot (every trial starts from the keyframe).
+    if !(cfg.sim.terrain.is_pyramid() || cfg.sim.randomize.is_some()) {
+        cfg.sim.mode = TrialMode::Continuous;
+    }
     cfg.ga.population = size.max(scope_evo::MIN_TOURNAMENT);
     cfg.ga.tournament = cfg.ga.tournament.min(cfg.ga.population);
     let mut sim = Simulator::new(&cfg.sim).map_err(sim_err)?;

@@ -190,6 +190,23 @@ impl Policy {
     }
 }
 
+impl Policy {
+    /// The policy's inputs for `history`: what its encoder makes of the pose history (54 DCT
+    /// coefficients for SCOPE's 6×9 block), before the head. A Gymnasium environment's
+    /// observation.
+    pub fn encode(&mut self, history: &PoseHistory) -> &[f64] {
+        let raw = history.as_slice();
+        let x: &[f64] = if self.layout == Layout::Interleaved {
+            raw
+        } else {
+            self.dims.permute(self.layout, raw, &mut self.x);
+            &self.x
+        };
+        self.encoder.encode(x, &mut self.c);
+        &self.c
+    }
+}
+
 impl Controller for Policy {
     fn gait_params(&mut self, history: &PoseHistory, out: &mut [f64]) {
         let raw = history.as_slice();
