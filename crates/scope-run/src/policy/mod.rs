@@ -191,32 +191,33 @@ impl Policy {
 }
 
 impl Policy {
+    /// Fills the encoder's features from `history` (permuting it first unless the layout is
+    /// the history's own); `true` when the permuted copy is what the head reads.
+    fn fill_features(&mut self, history: &PoseHistory) -> bool {
+        let raw = history.as_slice();
+        if self.layout == Layout::Interleaved {
+            self.encoder.encode(raw, &mut self.c);
+            false
+        } else {
+            self.dims.permute(self.layout, raw, &mut self.x);
+            self.encoder.encode(&self.x, &mut self.c);
+            true
+        }
+    }
+
     /// The policy's inputs for `history`: what its encoder makes of the pose history (54 DCT
     /// coefficients for SCOPE's 6×9 block), before the head. A Gymnasium environment's
     /// observation.
     pub fn encode(&mut self, history: &PoseHistory) -> &[f64] {
-        let raw = history.as_slice();
-        let x: &[f64] = if self.layout == Layout::Interleaved {
-            raw
-        } else {
-            self.dims.permute(self.layout, raw, &mut self.x);
-            &self.x
-        };
-        self.encoder.encode(x, &mut self.c);
+        self.fill_features(history);
         &self.c
     }
 }
 
 impl Controller for Policy {
     fn gait_params(&mut self, history: &PoseHistory, out: &mut [f64]) {
-        let raw = history.as_slice();
-        let x: &[f64] = if self.layout == Layout::Interleaved {
-            raw
-        } else {
-            self.dims.permute(self.layout, raw, &mut self.x);
-            &self.x
-        };
-        self.encoder.encode(x, &mut self.c);
+        let permuted = self.fill_features(history);
+        let x: &[f64] = if permuted { &self.x } else { history.as_slice() };
         self.head.act(&self.c, x, out);
     }
 }
