@@ -563,10 +563,17 @@ impl EnvCore {
         }
         for (i, a) in action.iter().enumerate() {
             // Outside [−1, 1] is clipped, as a Box space's bounds say.
-            let a = if a.is_finite() { a.clamp(-1.0, 1.0) } else { 0.0 };
+            let a = if a.is_finite() {
+                a.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            };
             self.params[i] = self.mid[i] + self.half[i] * a;
         }
-        let o = self.sim.step_trial(&self.params).map_err(|e| e.to_string())?;
+        let o = self
+            .sim
+            .step_trial(&self.params)
+            .map_err(|e| e.to_string())?;
         let fault = o.finished.as_ref().and_then(|r| r.fault.clone());
         let terminated = o.tipped_over || fault.is_some();
         let truncated = !terminated && o.finished.is_some();
@@ -643,13 +650,20 @@ impl Env {
     /// Length of an observation.
     #[getter]
     fn obs_len(&self) -> usize {
-        self.core.lock().unwrap_or_else(|e| e.into_inner()).obs_len()
+        self.core
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .obs_len()
     }
 
     /// Length of an action (3 per motor).
     #[getter]
     fn action_len(&self) -> usize {
-        self.core.lock().unwrap_or_else(|e| e.into_inner()).params.len()
+        self.core
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .params
+            .len()
     }
 
     /// Control steps per episode.
@@ -660,7 +674,11 @@ impl Env {
     }
 
     #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
         let c = &mut *guard;
         let obs = py.detach(|| c.reset(seed)).map_err(value_err)?;
@@ -671,13 +689,25 @@ impl Env {
         &self,
         py: Python<'py>,
         action: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let a = action.as_array().to_vec();
         let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
         let c = &mut *guard;
         let s = py.detach(|| c.step(&a)).map_err(value_err)?;
         let i = info(py, &s)?;
-        Ok((PyArray1::from_vec(py, s.obs), s.reward, s.terminated, s.truncated, i))
+        Ok((
+            PyArray1::from_vec(py, s.obs),
+            s.reward,
+            s.terminated,
+            s.truncated,
+            i,
+        ))
     }
 }
 
@@ -703,7 +733,13 @@ type VecStep<'py> = (
 impl VecEnv {
     #[new]
     #[pyo3(signature = (config, num_envs, obs="scope", seed=0, jobs=None))]
-    fn new(config: &Config, num_envs: usize, obs: &str, seed: u64, jobs: Option<usize>) -> PyResult<VecEnv> {
+    fn new(
+        config: &Config,
+        num_envs: usize,
+        obs: &str,
+        seed: u64,
+        jobs: Option<usize>,
+    ) -> PyResult<VecEnv> {
         if num_envs == 0 {
             return Err(value_err("num_envs = 0: must be at least 1"));
         }
@@ -736,7 +772,10 @@ impl VecEnv {
                 c.reset(seed.map(|s| s.wrapping_add(i as u64)))
             })
         });
-        let obs: Vec<Vec<f64>> = obs.into_iter().collect::<Result<_, _>>().map_err(value_err)?;
+        let obs: Vec<Vec<f64>> = obs
+            .into_iter()
+            .collect::<Result<_, _>>()
+            .map_err(value_err)?;
         self.needs_reset
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -747,7 +786,11 @@ impl VecEnv {
             .map_err(value_err)
     }
 
-    fn step<'py>(&self, py: Python<'py>, actions: PyReadonlyArray2<'py, f64>) -> PyResult<VecStep<'py>> {
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<VecStep<'py>> {
         let a = actions.as_array();
         if a.nrows() != self.cores.len() {
             return Err(value_err(format!(
@@ -757,7 +800,11 @@ impl VecEnv {
             )));
         }
         let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
-        let resets = self.needs_reset.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let resets = self
+            .needs_reset
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
         let cores = self.cores.clone();
         let items: Vec<usize> = (0..cores.len()).collect();
         let out: Vec<Result<(Step, bool), String>> = py.detach(|| {
@@ -782,7 +829,10 @@ impl VecEnv {
                 c.step(&rows[i]).map(|s| (s, false))
             })
         });
-        let out: Vec<(Step, bool)> = out.into_iter().collect::<Result<_, _>>().map_err(value_err)?;
+        let out: Vec<(Step, bool)> = out
+            .into_iter()
+            .collect::<Result<_, _>>()
+            .map_err(value_err)?;
         {
             let mut nr = self.needs_reset.lock().unwrap_or_else(|e| e.into_inner());
             for (i, (s, _)) in out.iter().enumerate() {
@@ -791,11 +841,22 @@ impl VecEnv {
         }
         let obs: Vec<Vec<f64>> = out.iter().map(|(s, _)| s.obs.clone()).collect();
         let info = PyDict::new(py);
-        info.set_item("distance_m", PyArray1::from_vec(py, out.iter().map(|(s, _)| s.distance_m).collect()))?;
-        info.set_item("step", PyArray1::from_vec(py, out.iter().map(|(s, _)| s.step as u64).collect()))?;
-        info.set_item("autoreset", PyArray1::from_vec(py, out.iter().map(|(_, r)| *r).collect()))?;
+        info.set_item(
+            "distance_m",
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.distance_m).collect()),
+        )?;
+        info.set_item(
+            "step",
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.step as u64).collect()),
+        )?;
+        info.set_item(
+            "autoreset",
+            PyArray1::from_vec(py, out.iter().map(|(_, r)| *r).collect()),
+        )?;
         Ok((
-            numpy::PyArray2::from_vec2(py, &obs).map_err(value_err)?.into_any(),
+            numpy::PyArray2::from_vec2(py, &obs)
+                .map_err(value_err)?
+                .into_any(),
             PyArray1::from_vec(py, out.iter().map(|(s, _)| s.reward).collect()),
             PyArray1::from_vec(py, out.iter().map(|(s, _)| s.terminated).collect()),
             PyArray1::from_vec(py, out.iter().map(|(s, _)| s.truncated).collect()),

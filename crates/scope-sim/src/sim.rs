@@ -40,6 +40,10 @@ pub struct TrialResult {
     /// (continuous mode with [`SimConfig::reset_when_tipped`]).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub tip_reset: bool,
+    /// Per leg (the robot's order), the fraction of the trial's control steps at whose end its
+    /// foot touched something: Cully et al.'s duty factor, the gait-map descriptor.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub duty_factor: Vec<f64>,
 }
 
 /// Everything a simulator needs to continue bit-identically: MuJoCo's whole integration state
@@ -173,6 +177,8 @@ struct TrialState {
     p0: [f64; 3],
     res: TrialResult,
     step: usize,
+    /// Per leg: control steps that ended with its foot in contact.
+    contact_steps: Vec<u32>,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -803,6 +809,7 @@ impl Simulator {
                         limit_clamps: 0,
                         fault: Some(format!("the trial's drawn world does not load: {e}")),
                         tip_reset: false,
+                        duty_factor: Vec::new(),
                     });
                 }
                 self.reset_to_keyframe(0.0);
@@ -835,6 +842,7 @@ impl Simulator {
             limit_clamps: 0,
             fault: None,
             tip_reset,
+            duty_factor: Vec::new(),
         };
         if self.lay.locked.iter().any(|&l| l) {
             // Locked joints hold the angles they start the trial with.
@@ -852,6 +860,7 @@ impl Simulator {
             p0,
             res,
             step: 0,
+            contact_steps: vec![0; self.lay.foot_geom.len()],
         })
     }
 
@@ -962,6 +971,19 @@ impl Simulator {
         }
         let p0 = st.p0;
         res.distance_m = ((pos[0] - p0[0]).powi(2) + (pos[1] - p0[1]).powi(2)).sqrt();
+        // The duty factor so far: the feet in contact at the end of this step (no allocation:
+        // a few feet against a few contacts).
+        let n = st.step as f64;
+        res.duty_factor.resize(st.contact_steps.len(), 0.0);
+        for (leg, &g) in self.lay.foot_geom.iter().enumerate() {
+            let touching = self
+                .data
+                .contact()
+                .iter()
+                .any(|con| con.geom[0] as usize == g || con.geom[1] as usize == g);
+            st.contact_steps[leg] += touching as u32;
+            res.duty_factor[leg] = st.contact_steps[leg] as f64 / n;
+        }
         Ok(())
     }
 

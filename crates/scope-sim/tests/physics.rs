@@ -973,5 +973,33 @@ fn a_trial_stepped_one_control_step_at_a_time_is_run_trials_trial() {
     // The next step starts the next trial (reset mode: the same trial again).
     let o = s.step_trial(&p).unwrap();
     assert_eq!(o.step, 0);
-    assert!(s.step_trial(&p[..3]).unwrap_err().to_string().contains("sim.params = 3"));
+    assert!(
+        s.step_trial(&p[..3])
+            .unwrap_err()
+            .to_string()
+            .contains("sim.params = 3")
+    );
+}
+
+#[test]
+fn the_duty_factor_is_the_share_of_steps_each_foot_touches_the_ground() {
+    let mut c = reset_cfg();
+    c.damage = vec![damage("LM", scope_sim::DamageKind::Missing, None)];
+    for cfg in [reset_cfg(), c] {
+        let (r, trace) = tripod_trial(cfg);
+        assert_eq!(r.duty_factor.len(), 6);
+        for leg in 0..6 {
+            let share = trace.iter().filter(|t| t.contact[leg]).count() as f64 / trace.len() as f64;
+            assert_eq!(r.duty_factor[leg], share, "leg {leg}");
+        }
+        // The tripod alternates: every healthy foot is on the ground part of the time only.
+        assert!(
+            r.duty_factor.iter().any(|&d| d > 0.2 && d < 0.95),
+            "{:?}",
+            r.duty_factor
+        );
+    }
+    let mut c = reset_cfg();
+    c.damage = vec![damage("LM", scope_sim::DamageKind::Missing, None)];
+    assert_eq!(tripod_trial(c).0.duty_factor[4], 0.0);
 }

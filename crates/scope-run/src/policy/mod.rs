@@ -217,7 +217,11 @@ impl Policy {
 impl Controller for Policy {
     fn gait_params(&mut self, history: &PoseHistory, out: &mut [f64]) {
         let permuted = self.fill_features(history);
-        let x: &[f64] = if permuted { &self.x } else { history.as_slice() };
+        let x: &[f64] = if permuted {
+            &self.x
+        } else {
+            history.as_slice()
+        };
         self.head.act(&self.c, x, out);
     }
 }
