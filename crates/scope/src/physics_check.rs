@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | reference gait | mean distance of 3 reset-mode trials of the model's reference gait (the tripod for the Mantis) | 5% |
 //! | standing height | body height held in the keyframe pose, mean over the last second of 5 s | 5% |
-//! | stand gait | body height at the end of one reset-mode trial of the stand gait (every joint driven from the keyframe to the middle of its control range and held): a slow move under the robot's whole weight, which the other metrics lack; every foot must touch the ground at the end in both | 5% |
+//! | stand gait | body height at the end of one reset-mode trial of the stand gait (every joint driven from the keyframe to the middle of its control range and held): a slow move under the robot's whole weight, which the other metrics lack; the setting must end with as many feet on the ground as the reference (on flat ground with every leg: all) | 5% |
 //! | random genomes q25 / median / q75 | distance quartiles of seeded random genomes (U(−1, 1), continuous mode — reset mode on a pyramid or a randomised world, which need it: the GA's generation 0 of seed `seed` for `scope` and for `raw`, pooled), paired: each of the setting's trials starts from the state the reference's trial started from | 5% |
 //! | each evolved genome | mean distance of 3 reset-mode trials of a `best.json` (by default the reproduction's `docs/results/best-scope.json` and `best-raw.json`, built in) | 10% |
 //!
@@ -757,13 +757,16 @@ pub fn compare(
         tol,
         true,
     ));
-    let all_down = |m: &Measurement| m.stand_gait_feet_down[0] == m.stand_gait_feet_down[1];
+    // The setting must end with as many feet down as the reference: all of them on flat
+    // ground (a stalled slow move leaves feet in the air), fewer where a foot may rightly hang
+    // (a missing leg, a dip of rough ground).
+    let feet_ok = setting.stand_gait_feet_down == reference.stand_gait_feet_down;
     metrics.push(metric(
         "stand gait height at 15 s (m)",
         setting.stand_gait_height_m,
         reference.stand_gait_height_m,
         tol,
-        all_down(&setting) && all_down(&reference),
+        feet_ok,
     ));
     for (q, p) in [("q25", 0.25), ("median", 0.5), ("q75", 0.75)] {
         let mut m = metric(
