@@ -75,26 +75,50 @@ impl Evaluator {
         &self.sim
     }
 
+    /// The simulator and the policy, for reuse.
+    pub fn into_parts(self) -> (Simulator, Policy) {
+        (self.sim, self.policy)
+    }
+
     /// The policy (for its sizes and fitted state).
     pub fn policy(&self) -> &Policy {
         &self.policy
     }
 }
 
-/// One trial of each genome, each on a fresh evaluator of `setup`, on at most `jobs` threads,
-/// in genome order. For independent trials (reset mode): the result for a genome is the same
-/// whatever `jobs` is and whichever genomes come before it.
+/// One trial of each genome, each as a fresh evaluator of `setup` would run it (a fresh policy;
+/// the simulator of its worker, whose streams are seeded again as a fresh one's are), on at
+/// most `jobs` threads, in genome order. For independent trials (reset mode): the result for a
+/// genome is the same whatever `jobs` is and whichever genomes come before it.
+///
+/// A reset-mode trial starts from the keyframe with an empty history, so reusing a worker's
+/// simulator gives a fresh one's trial once its sensor-noise and condition streams are seeded
+/// again (tested), without compiling the model for every genome (about 1 ms, 5% of a trial).
 pub fn par_evaluate(
     setup: &RunSetup,
     jobs: usize,
     genomes: &[Vec<f64>],
 ) -> Result<Vec<Eval>, ConfigError> {
-    crate::pool::map(jobs, genomes, |_, g| {
-        let mut ev = Evaluator::new(setup)?;
-        let mut e = ev.evaluate_batch(std::slice::from_ref(g))?;
-        e.pop()
-            .ok_or_else(|| ConfigError::Section("evaluation: no trial ran".into()))
-    })
+    let reuse = setup.config.sim.mode == scope_sim::TrialMode::Reset;
+    crate::pool::map_with(
+        jobs,
+        genomes,
+        || None::<Simulator>,
+        |worker, _, g| {
+            let sim = match worker.take().filter(|_| reuse) {
+                Some(mut sim) => {
+                    setup.seed_streams(&mut sim);
+                    sim
+                }
+                None => setup.simulator()?,
+            };
+            let mut ev = Evaluator::from_parts(sim, setup.policy()?);
+            let mut e = ev.evaluate_batch(std::slice::from_ref(g))?;
+            *worker = Some(ev.into_parts().0);
+            e.pop()
+                .ok_or_else(|| ConfigError::Section("evaluation: no trial ran".into()))
+        },
+    )
     .into_iter()
     .collect()
 }
@@ -138,6 +162,44 @@ mod tests {
         let first = ev.evaluate_batch(&g[3..4]).unwrap();
         assert_eq!(first[0].fitness.to_bits(), one[3].fitness.to_bits());
         assert!(one.iter().any(|e| e.fitness != one[0].fitness));
+    }
+
+    #[test]
+    fn a_reused_simulator_gives_each_genome_a_fresh_ones_trial_in_a_noisy_random_world() {
+        let mut c = Config::default();
+        c.sim.mode = scope_sim::TrialMode::Reset;
+        c.sim.trial_steps = 120;
+        c.sim.sensor_noise_rad = 0.05;
+        c.sim.push = Some(scope_sim::Push {
+            force_n: Some(400.0),
+            velocity_m_s: None,
+            duration_s: 0.2,
+            first_s: 0.5,
+            every_s: Some(1.0),
+            direction: scope_sim::PushDirection::default(),
+        });
+        c.sim.randomize = Some(scope_sim::Randomize {
+            friction_scale: Some([0.3, 1.0]),
+            terrain_level: Some([0, 4]),
+            damage_probability: Some(0.5),
+            ..Default::default()
+        });
+        let s = RunSetup::resolve(&c).unwrap();
+        let g = genomes(5, s.size.genes);
+        // One worker: genomes 1..5 run on the simulator genome 0 left behind.
+        let reused = par_evaluate(&s, 1, &g).unwrap();
+        for (k, gk) in g.iter().enumerate() {
+            let fresh = Evaluator::new(&s)
+                .unwrap()
+                .evaluate_batch(std::slice::from_ref(gk))
+                .unwrap();
+            assert_eq!(
+                fresh[0].fitness.to_bits(),
+                reused[k].fitness.to_bits(),
+                "genome {k}"
+            );
+            assert_eq!(fresh[0].trial, reused[k].trial, "genome {k}");
+        }
     }
 
     #[test]

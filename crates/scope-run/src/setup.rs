@@ -131,6 +131,12 @@ impl RunSetup {
     pub fn simulator(&self) -> Result<Simulator, ConfigError> {
         let mut sim = Simulator::new(&self.config.sim)
             .map_err(|e| ConfigError::Section(format!("simulator: {e}")))?;
+        self.seed_streams(&mut sim);
+        Ok(sim)
+    }
+
+    /// Seeds a simulator's sensor-noise and condition streams as [`RunSetup::simulator`] does.
+    pub fn seed_streams(&self, sim: &mut Simulator) {
         sim.seed_sensor_noise(inputs::sub_seed(
             self.config.run.seed,
             inputs::seeds::SENSOR_NOISE,
@@ -139,7 +145,6 @@ impl RunSetup {
             self.config.run.seed,
             inputs::seeds::CONDITIONS,
         ));
-        Ok(sim)
     }
 }
 
