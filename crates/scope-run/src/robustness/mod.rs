@@ -193,8 +193,8 @@ fn genome_hash(g: &[f64]) -> String {
 }
 
 impl Plan {
-    /// Resolves every (subject, condition) config and builds one simulator and policy of each
-    /// distinct one, so a bad condition (an unknown field, a leg the robot does not have, a
+    /// Resolves every (subject, condition) config, builds one simulator of each distinct config
+    /// and one policy per subject and robot, so a bad condition (an unknown field, a leg the robot does not have, a
     /// negative force) or a genome that does not fit is an error before anything runs.
     /// `trials` overrides the suite's.
     pub fn new(
@@ -213,28 +213,35 @@ impl Plan {
             suite.suite.trials = t;
         }
         let mut units = Vec::with_capacity(subjects.len() * suite.conditions.len());
-        let mut checked: Vec<String> = Vec::new();
+        // One simulator per distinct config (it checks the condition: fields, legs, model) and
+        // one policy per subject and robot (it checks the genome fits).
+        let mut robots: std::collections::BTreeMap<String, scope_sim::RobotLayout> =
+            std::collections::BTreeMap::new();
+        let mut fitted: std::collections::BTreeSet<(usize, String)> =
+            std::collections::BTreeSet::new();
         for (si, s) in subjects.iter().enumerate() {
             for (ci, c) in suite.conditions.iter().enumerate() {
                 let config = suite.condition_config(&s.genome.config, c)?;
-                let key = format!("{}|{}", config.hash(), genome_hash(&s.genome.genome));
-                if !checked.contains(&key) {
-                    trial_evaluator(&config, &s.genome, 1).map_err(|why| {
-                        if why.starts_with("simulator: ") {
-                            RobustnessError::Suite(SuiteError::Condition {
-                                source_name: suite.source_name.clone(),
-                                condition: c.name.clone(),
-                                message: why.trim_start_matches("simulator: ").to_string(),
-                            })
-                        } else {
-                            RobustnessError::Subject {
-                                arm: s.arm.clone(),
-                                run: s.run,
-                                why,
-                            }
-                        }
+                let hash = config.hash();
+                if !robots.contains_key(&hash) {
+                    let sim = scope_sim::Simulator::new(&config.sim).map_err(|e| {
+                        RobustnessError::Suite(SuiteError::Condition {
+                            source_name: suite.source_name.clone(),
+                            condition: c.name.clone(),
+                            message: e.to_string(),
+                        })
                     })?;
-                    checked.push(key);
+                    robots.insert(hash.clone(), sim.robot().clone());
+                }
+                let robot = &robots[&hash];
+                if fitted.insert((si, robot.model.clone())) {
+                    s.genome
+                        .policy_for(robot)
+                        .map_err(|e| RobustnessError::Subject {
+                            arm: s.arm.clone(),
+                            run: s.run,
+                            why: e.to_string(),
+                        })?;
                 }
                 let trials = if is_random(&config.sim) {
                     suite.suite.trials
