@@ -183,3 +183,63 @@ fn a_tree_through_a_suite_gives_the_same_table_for_any_jobs_and_tests_against_th
         assert_eq!(fs::read(a.join("summary.json")).unwrap(), before);
     }
 }
+
+#[test]
+fn an_interrupted_evaluation_exits_75_and_the_same_command_finishes_it_identically() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let genome = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../docs/results/default-physics/best-scope.json");
+    let suite = tmp.path().join("s.toml");
+    fs::write(
+        &suite,
+        "[suite]\ntrials = 120\n[[condition]]\nname = \"flat\"\n[[condition]]\nname = \"push\"\n\
+         sim = { trial_steps = 150, push = { force_n = 300, first_s = 1.0, every_s = 1.0 } }\n",
+    )
+    .unwrap();
+    let args = |out: &Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_scope"));
+        c.args(["evaluate", "--genome", genome.to_str().unwrap(), "--suite"])
+            .arg(&suite)
+            .args(["--jobs", "1", "--format", "csv", "--out"])
+            .arg(out)
+            .stdin(Stdio::null());
+        c
+    };
+    let a = tmp.path().join("a");
+    assert!(args(&a).output().unwrap().status.success());
+    let b = tmp.path().join("b");
+    let child = args(&b).stderr(Stdio::piped()).spawn().unwrap();
+    let t0 = Instant::now();
+    while fs::read_to_string(b.join("journal.csv"))
+        .map(|s| s.lines().count() < 10)
+        .unwrap_or(true)
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "evaluation did not start"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(
+        Command::new("kill")
+            .arg("-INT")
+            .arg(child.id().to_string())
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        assert_eq!(out.status.code(), Some(75), "{err}");
+        assert!(err.contains("run the same command again"), "{err}");
+        assert!(!b.join("evaluations.csv").exists());
+        assert!(args(&b).output().unwrap().status.success());
+    }
+    assert_eq!(
+        fs::read(a.join("evaluations.csv")).unwrap(),
+        fs::read(b.join("evaluations.csv")).unwrap()
+    );
+}

@@ -186,15 +186,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let trials = match result {
         Ok(t) => t,
-        Err(e @ robustness::RobustnessError::Interrupted { .. }) => {
-            return Err(anyhow::Error::new(scope::Interrupted {
-                signal: scope::evolve::signal_name(stop.load(std::sync::atomic::Ordering::SeqCst)),
-                checkpoint: format!(
-                    "{} ({e})",
-                    args.out.join(robustness::files::JOURNAL).display()
-                ),
-            }));
-        }
         Err(e) => return Err(e.into()),
     };
     let wall = started.elapsed().as_secs_f64();

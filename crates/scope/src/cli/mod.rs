@@ -18,10 +18,15 @@ pub mod slurm;
 pub mod stats;
 pub mod status;
 
-/// Exit code for an error: a run stopped by a signal after checkpointing exits with
-/// [`scope::EXIT_CHECKPOINTED`] so that schedulers can requeue it; everything else exits 1.
+/// Exit code for an error: a run (or an evaluation) stopped by a signal after checkpointing
+/// (syncing its journal) exits with [`scope::EXIT_CHECKPOINTED`] so that schedulers can requeue
+/// it; everything else exits 1.
 pub fn exit_code(err: &anyhow::Error) -> i32 {
-    if err.downcast_ref::<scope::Interrupted>().is_some() {
+    let evaluation = matches!(
+        err.downcast_ref::<scope::robustness::RobustnessError>(),
+        Some(scope::robustness::RobustnessError::Interrupted { .. })
+    );
+    if err.downcast_ref::<scope::Interrupted>().is_some() || evaluation {
         scope::EXIT_CHECKPOINTED
     } else {
         1
