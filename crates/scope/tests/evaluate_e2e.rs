@@ -43,6 +43,21 @@ name = "rm-missing"
 sim = { damage = [ { leg = "RM", kind = "missing" } ] }
 "#;
 
+/// `scope evaluate --tree TREE --suite SUITE --out OUT` and `extra`.
+fn evaluate(tree: &Path, suite: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "evaluate",
+        "--tree",
+        tree.to_str().unwrap(),
+        "--suite",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    scope(&args)
+}
+
 fn scope(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_scope"))
         .args(args)
@@ -59,19 +74,7 @@ fn a_tree_through_a_suite_gives_the_same_table_for_any_jobs_and_tests_against_th
     fs::write(&suite, SUITE).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for (out, jobs) in [(&a, "1"), (&b, "2")] {
-        let o = scope(&[
-            "evaluate",
-            "--tree",
-            t.to_str().unwrap(),
-            "--suite",
-            suite.to_str().unwrap(),
-            "--jobs",
-            jobs,
-            "--format",
-            "csv",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = evaluate(&t, &suite, out, &["--jobs", jobs, "--format", "csv"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let ta = fs::read_to_string(a.join("evaluations.csv")).unwrap();
@@ -133,23 +136,20 @@ fn a_tree_through_a_suite_gives_the_same_table_for_any_jobs_and_tests_against_th
     assert!(md.contains("## Against the control `scope`") && md.contains("heatmap.png"));
     assert!(a.join("heatmap.png").exists());
 
-    // --which final: the final batch's genomes, a different table.
+    // --which final: the final batch's genomes (final.json), not the best ones.
     let f = tmp.path().join("f");
-    let o = scope(&[
-        "evaluate",
-        "--tree",
-        t.to_str().unwrap(),
-        "--which",
-        "final",
-        "--arms",
-        "scope",
-        "--suite",
-        suite.to_str().unwrap(),
-        "--out",
-        f.to_str().unwrap(),
-    ]);
+    let o = evaluate(
+        &t,
+        &suite,
+        &f,
+        &["--which", "final", "--arms", "scope", "--format", "csv"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(f.join("evaluations.parquet").exists());
+    let tf = fs::read_to_string(f.join("evaluations.csv")).unwrap();
+    let best_scope: Vec<&str> = ta.lines().filter(|l| l.starts_with("scope,")).collect();
+    let final_scope: Vec<&str> = tf.lines().skip(1).collect();
+    assert_eq!(final_scope.len(), best_scope.len());
+    assert_ne!(final_scope, best_scope);
 
     // Bad suites: one line naming the condition and the field; the folder's files unchanged.
     let before = fs::read(a.join("summary.json")).unwrap();
@@ -167,15 +167,7 @@ fn a_tree_through_a_suite_gives_the_same_table_for_any_jobs_and_tests_against_th
         ("[suite]\n".to_string(), "no [[condition]]"),
     ] {
         fs::write(&suite, &bad).unwrap();
-        let o = scope(&[
-            "evaluate",
-            "--tree",
-            t.to_str().unwrap(),
-            "--suite",
-            suite.to_str().unwrap(),
-            "--out",
-            a.to_str().unwrap(),
-        ]);
+        let o = evaluate(&t, &suite, &a, &[]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success());
         assert!(err.contains(expect), "{expect}: {err}");
