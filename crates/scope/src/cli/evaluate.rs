@@ -184,10 +184,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
     );
     bar.finish_and_clear();
-    let trials = match result {
-        Ok(t) => t,
-        Err(e) => return Err(e.into()),
-    };
+    let trials = result?;
     let wall = started.elapsed().as_secs_f64();
     let ran = trials.len() - first.unwrap_or(0);
     let mut summary = rr::analyse(&plan, &trials, control.as_deref(), (wall, jobs));
