@@ -689,13 +689,7 @@ impl Env {
         &self,
         py: Python<'py>,
         action: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<EnvStep<'py>> {
         let a = action.as_array().to_vec();
         let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
         let c = &mut *guard;
@@ -721,6 +715,16 @@ struct VecEnv {
     jobs: usize,
 }
 
+/// `(observation, reward, terminated, truncated, info)` of one environment step.
+type EnvStep<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
+
+/// The same for N environments, as arrays.
 type VecStep<'py> = (
     Bound<'py, PyAny>,
     Bound<'py, PyArray1<f64>>,
