@@ -660,9 +660,11 @@ impl Simulator {
     }
 
     /// Rough ground: every contact plane to the surface's tangent plane below its foot (or
-    /// the torso), from the positions of the last kinematics (at most a substep old: a foot
-    /// moves millimetres in it, and the tangent plane of a smooth surface barely turns).
+    /// the torso), from the kinematics of the current state (recomputed here, so that the
+    /// planes depend on the state alone: not on whether a trace or a restore touched the
+    /// kinematics since the last step).
     fn place_contact_planes(&mut self) {
+        self.data.kinematics();
         // SAFETY: mocap ids and geom/body ids from the layout, within the model's counts;
         // plain numbers written into mjData between steps.
         unsafe {

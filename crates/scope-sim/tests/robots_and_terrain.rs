@@ -348,18 +348,29 @@ fn feet_on_rough_ground_rest_on_the_surface_itself_through_their_contact_planes(
             }
         }
         assert!(out.len() > 100, "{}", out.len());
-        let lo = out.iter().copied().fold(f64::MAX, f64::min);
-        let hi = out.iter().copied().fold(f64::MIN, f64::max);
-        (lo, hi)
+        // The 1st, 50th and 99th percentiles: a single hard impact is chaotic, the spread is not.
+        out.sort_by(f64::total_cmp);
+        let q = |p: f64| out[((out.len() - 1) as f64 * p).round() as usize];
+        (q(0.01), q(0.5), q(0.99))
     };
     for model in [None, Some("quadruped")] {
-        let (flat_lo, flat_hi) = gaps(model, Terrain::Flat);
-        let (lo, hi) = gaps(model, rough(Planes, 0.1));
-        // Every foot in contact rests on the analytic surface: as deep as on flat ground
-        // (within 1 cm), and no higher above it than a 25° tangent plane puts a sphere's
-        // centre (r/cos 25° − r < 1.5 cm for these feet).
-        assert!(lo > flat_lo - 0.01, "{model:?}: {lo} vs flat {flat_lo}");
-        assert!(hi < flat_hi + 0.015, "{model:?}: {hi} vs flat {flat_hi}");
+        let (flat_lo, flat_mid, flat_hi) = gaps(model, Terrain::Flat);
+        let (lo, mid, hi) = gaps(model, rough(Planes, 0.1));
+        // Every foot in contact rests on the analytic surface: as deep into it as into flat
+        // ground (within 1 cm at the 1st percentile, 3 mm at the median), and no higher above
+        // it than a 25° tangent plane puts a sphere's centre (r/cos 25° − r < 1.5 cm).
+        assert!(
+            (lo - flat_lo).abs() < 0.01,
+            "{model:?}: q01 {lo} vs flat {flat_lo}"
+        );
+        assert!(
+            (mid - flat_mid).abs() < 0.003,
+            "{model:?}: median {mid} vs flat {flat_mid}"
+        );
+        assert!(
+            hi < flat_hi + 0.015,
+            "{model:?}: q99 {hi} vs flat {flat_hi}"
+        );
     }
     // The same walk on the heightfield of the same surface: within 2% (the heightfield
     // interpolates between grid points; docs/robustness.md has the comparison).
@@ -418,4 +429,44 @@ fn pyramids_climb_or_descend_whichever_way_the_robot_walks() {
         let e = bad.validate().unwrap_err().to_string();
         assert!(e.contains("sim.terrain.kind") && e.contains("reset"), "{e}");
     }
+}
+
+#[test]
+fn a_trace_or_a_restore_does_not_change_a_trial_on_any_ground() {
+    let grounds = [
+        Terrain::Flat,
+        Terrain::named("rough").unwrap(),
+        Terrain::named("slope").unwrap(),
+        Terrain::named("steps").unwrap(),
+        Terrain::at_level("slope-up", 5).unwrap(),
+        Terrain::at_level("slope-down", 5).unwrap(),
+        Terrain::at_level("steps-up", 5).unwrap(),
+    ];
+    for terrain in grounds {
+        let cfg = SimConfig {
+            mode: TrialMode::Reset,
+            trial_steps: 150,
+            terrain: terrain.clone(),
+            ..SimConfig::default()
+        };
+        let plain = Simulator::new(&cfg).unwrap().run_trial(&mut tripod_gait());
+        let mut trace = Vec::new();
+        let traced = Simulator::new(&cfg)
+            .unwrap()
+            .run_trial_traced(&mut tripod_gait(), &mut trace);
+        assert_eq!(plain, traced, "{terrain:?}");
+    }
+    // Continuous mode on rough ground: a restored simulator continues as the original does.
+    let cfg = SimConfig {
+        trial_steps: 150,
+        terrain: Terrain::named("rough").unwrap(),
+        ..SimConfig::default()
+    };
+    let mut a = Simulator::new(&cfg).unwrap();
+    a.run_trial(&mut tripod_gait());
+    let snap = a.snapshot();
+    let next = a.run_trial(&mut tripod_gait());
+    let mut b = Simulator::new(&cfg).unwrap();
+    b.restore(&snap).unwrap();
+    assert_eq!(b.run_trial(&mut tripod_gait()), next);
 }
