@@ -978,11 +978,7 @@ impl Simulator {
         let n = st.step as f64;
         res.duty_factor.resize(st.contact_steps.len(), 0.0);
         for (leg, &g) in self.lay.foot_geom.iter().enumerate() {
-            let touching = self
-                .data
-                .contact()
-                .iter()
-                .any(|con| con.geom[0] as usize == g || con.geom[1] as usize == g);
+            let touching = self.touches(g);
             st.contact_steps[leg] += touching as u32;
             res.duty_factor[leg] = st.contact_steps[leg] as f64 / n;
         }
@@ -1049,6 +1045,14 @@ impl Simulator {
         }
     }
 
+    /// Whether geom `g` is in one of the current contacts (a foot on the ground).
+    fn touches(&self, g: usize) -> bool {
+        self.data
+            .contact()
+            .iter()
+            .any(|con| con.geom[0] as usize == g || con.geom[1] as usize == g)
+    }
+
     fn trace_row(&mut self, trial: u64, step: usize, distance_m: f64) -> TraceRow {
         // mj_step leaves the kinematics of the state before its last integration; recompute them
         // for the current state (this touches no state, so a traced run stays bit-identical).
@@ -1065,14 +1069,12 @@ impl Simulator {
             }
             points.push(geoms[self.lay.foot_geom[leg]]);
         }
-        let mut contact = vec![false; legs];
-        for con in self.data.contact() {
-            for (leg, &g) in self.lay.foot_geom.iter().enumerate() {
-                if con.geom[0] as usize == g || con.geom[1] as usize == g {
-                    contact[leg] = true;
-                }
-            }
-        }
+        let contact: Vec<bool> = self
+            .lay
+            .foot_geom
+            .iter()
+            .map(|&g| self.touches(g))
+            .collect();
         TraceRow {
             trial,
             step,
