@@ -12,7 +12,9 @@ report's stats.json, runs `scope stats mann-whitney A B --alternative ALT` for e
 Several stats.json files may be given (every argument ending in .json); an arm found in more
 than one must have the same per-run values in each.
 
-Each contrast is A:ALT:B, "A is ALT than B" (less, greater or two-sided). Numbers come from
+Each contrast is A:ALT:B, "A is ALT than B" (less, greater or two-sided), on the runs'
+final-generation values; A:ALT:B:best tests their best-so-far values instead. Where both
+samples are positive, `scope stats` also gives the bootstrap CI of the ratio of medians. Numbers come from
 scope itself (its tests compare them with scipy and statsmodels); this script only routes them.
 """
 import json
@@ -37,35 +39,40 @@ def main(argv):
     if not files or not argv:
         sys.exit("usage: contrasts.py STATS.json [STATS.json ...] A:ALT:B [A:ALT:B ...] [--md]")
     # Arms may come from several reports; an arm in two of them must have the same runs.
-    values, source = {}, {}
+    values, source = {"final": {}, "best": {}}, {}
     for path in files:
         for m in json.load(open(path))["methods"]:
-            name, v = m["name"], m["final_values"]
-            if name in values and values[name] != v:
-                sys.exit(f"arm {name!r}: {path} and {source[name]} disagree on its final values")
-            values[name], source[name] = v, path
+            name = m["name"]
+            for measure, key in (("final", "final_values"), ("best", "best_values")):
+                v = m[key]
+                if name in values[measure] and values[measure][name] != v:
+                    sys.exit(f"arm {name!r}: {path} and {source[name]} disagree on its {key}")
+                values[measure][name] = v
+            source[name] = path
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in argv:
-            try:
-                a, alt, b = spec.split(":")
-            except ValueError:
-                sys.exit(f"contrast {spec!r}: expected A:ALT:B")
+            parts = spec.split(":")
+            if len(parts) == 3:
+                parts.append("final")
+            if len(parts) != 4 or parts[3] not in values:
+                sys.exit(f"contrast {spec!r}: expected A:ALT:B or A:ALT:B:MEASURE (final or best)")
+            a, alt, b, measure = parts
             for arm in (a, b):
-                if arm not in values:
-                    sys.exit(f"contrast {spec!r}: arm {arm!r} not in {', '.join(files)} (arms: {', '.join(values)})")
+                if arm not in values[measure]:
+                    sys.exit(f"contrast {spec!r}: arm {arm!r} not in {', '.join(files)} (arms: {', '.join(values[measure])})")
             txt = []
             for arm in (a, b):
-                path = os.path.join(tmp, arm + ".txt")
+                path = os.path.join(tmp, f"{arm}-{measure}.txt")
                 with open(path, "w") as f:
-                    f.write("\n".join(repr(v) for v in values[arm]) + "\n")
+                    f.write("\n".join(repr(v) for v in values[measure][arm]) + "\n")
                 txt.append(path)
             out = subprocess.run(
                 [SCOPE, "stats", "mann-whitney", *txt, "--alternative", alt],
                 check=True, capture_output=True, text=True,
             ).stdout
             r = json.loads(out)
-            rows.append({"a": a, "alternative": alt, "b": b, **r})
+            rows.append({"a": a, "alternative": alt, "b": b, "measure": measure, **r})
     ps = [str(r["p"]) for r in rows]
     holm = json.loads(
         subprocess.run([SCOPE, "stats", "holm", *ps], check=True, capture_output=True, text=True).stdout
@@ -73,13 +80,15 @@ def main(argv):
     for r, ph, rej in zip(rows, holm["p_holm"], holm["reject"]):
         r["p_holm"], r["reject"] = ph, rej
     if md:
-        print("| contrast | n | medians (m) | U | p | Holm p | Cliff's δ | A12 |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| contrast | measure | n | medians (m) | U | p | Holm p | Cliff's δ | A12 | ratio of medians [95% CI] |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
+            q = r.get("median_ratio_ci95")
+            ratio = f"{q['estimate']:.3f} [{q['lo']:.3f}, {q['hi']:.3f}]" if q else "–"
             print(
                 f"| {r['a']} {'differs from' if r['alternative'] == 'two-sided' else r['alternative'] + ' than'} {r['b']} "
-                f"| {r['n1']}, {r['n2']} | {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {fmt(r['p'])} "
-                f"| {fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} |"
+                f"| {r['measure']} | {r['n1']}, {r['n2']} | {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {fmt(r['p'])} "
+                f"| {fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} | {ratio} |"
             )
     else:
         print(json.dumps({"contrasts": rows, "alpha": holm["alpha"]}, indent=1))

@@ -10,8 +10,8 @@ use scope::stats::{self, Alternative, Method};
 pub enum Command {
     /// Mann–Whitney U test of two samples (files with one number per line; blank lines and
     /// lines starting with '#' are ignored). Prints JSON: u (the first sample's U, scipy's
-    /// convention), p, method, n1, n2, cliffs_delta, a12, and a bootstrap CI of the median
-    /// difference.
+    /// convention), p, method, n1, n2, cliffs_delta, a12, and bootstrap CIs of the median
+    /// difference and (both samples positive) of the ratio of medians.
     MannWhitney(MannWhitneyArgs),
     /// Holm–Bonferroni adjustment of p-values (as statsmodels' multipletests "holm"). Prints
     /// JSON: the adjusted p-values in the given order and which are below --alpha.
@@ -43,7 +43,8 @@ pub struct MannWhitneyArgs {
     /// scipy), exact or asymptotic.
     #[arg(long, default_value = "auto")]
     method: Method,
-    /// Bootstrap resamples for the 95% CI of the difference in medians (0: skip it).
+    /// Bootstrap resamples for the 95% CIs of the difference in medians and (both samples
+    /// positive) of their ratio (0: skip both).
     #[arg(long, default_value_t = scope::report::DEFAULT_BOOTSTRAP)]
     bootstrap: usize,
     /// Seed of the bootstrap.
@@ -91,6 +92,11 @@ fn mann_whitney(args: MannWhitneyArgs) -> anyhow::Result<()> {
     if args.bootstrap > 0 {
         let ci = stats::bootstrap_median_diff_ci(&a, &b, args.bootstrap, 0.95, args.seed)?;
         out["median_diff_ci95"] = serde_json::to_value(ci)?;
+        // The ratio only where it means something: both samples positive (distances).
+        if a.iter().chain(&b).all(|x| *x > 0.0) {
+            let r = stats::bootstrap_median_ratio_ci(&a, &b, args.bootstrap, 0.95, args.seed)?;
+            out["median_ratio_ci95"] = serde_json::to_value(r)?;
+        }
     }
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())

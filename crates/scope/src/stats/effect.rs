@@ -69,6 +69,41 @@ pub fn bootstrap_median_diff_ci(
     level: f64,
     seed: u64,
 ) -> Result<BootstrapCi, StatsError> {
+    bootstrap_medians(a, b, resamples, level, seed, |ma, mb| ma - mb)
+}
+
+/// Percentile bootstrap CI of the ratio of medians `median(a) / median(b)`: the same resamples
+/// as [`bootstrap_median_diff_ci`] for the same seed (the same index draws), with the ratio of
+/// each round's medians in place of their difference. Both samples must be strictly positive
+/// (distances of a walking gait), so that every resampled ratio is finite and positive.
+pub fn bootstrap_median_ratio_ci(
+    a: &[f64],
+    b: &[f64],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> Result<BootstrapCi, StatsError> {
+    for (what, v) in [("first sample", a), ("second sample", b)] {
+        if let Some(x) = v.iter().find(|x| !(**x > 0.0)) {
+            return Err(StatsError::OutOfRange {
+                what,
+                value: x.to_string(),
+                allowed: "values > 0 for a ratio of medians",
+            });
+        }
+    }
+    bootstrap_medians(a, b, resamples, level, seed, |ma, mb| ma / mb)
+}
+
+/// The percentile bootstrap of `stat(median(a*), median(b*))` over independent resamples.
+fn bootstrap_medians(
+    a: &[f64],
+    b: &[f64],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+    stat: impl Fn(f64, f64) -> f64,
+) -> Result<BootstrapCi, StatsError> {
     check("first sample", a, 1)?;
     check("second sample", b, 1)?;
     if resamples == 0 {
@@ -85,11 +120,14 @@ pub fn bootstrap_median_diff_ci(
             allowed: "strictly between 0 and 1",
         });
     }
-    let estimate = quantile_sorted(&sorted(a), 0.5) - quantile_sorted(&sorted(b), 0.5);
+    let estimate = stat(
+        quantile_sorted(&sorted(a), 0.5),
+        quantile_sorted(&sorted(b), 0.5),
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut buf_a = vec![0.0; a.len()];
     let mut buf_b = vec![0.0; b.len()];
-    let mut diffs = Vec::with_capacity(resamples);
+    let mut values = Vec::with_capacity(resamples);
     for _ in 0..resamples {
         for v in buf_a.iter_mut() {
             *v = a[rng.random_range(0..a.len())];
@@ -97,13 +135,16 @@ pub fn bootstrap_median_diff_ci(
         for v in buf_b.iter_mut() {
             *v = b[rng.random_range(0..b.len())];
         }
-        diffs.push(median_in_place(&mut buf_a) - median_in_place(&mut buf_b));
+        values.push(stat(
+            median_in_place(&mut buf_a),
+            median_in_place(&mut buf_b),
+        ));
     }
-    diffs.sort_by(f64::total_cmp);
+    values.sort_by(f64::total_cmp);
     Ok(BootstrapCi {
         estimate,
-        lo: quantile_sorted(&diffs, (1.0 - level) / 2.0),
-        hi: quantile_sorted(&diffs, (1.0 + level) / 2.0),
+        lo: quantile_sorted(&values, (1.0 - level) / 2.0),
+        hi: quantile_sorted(&values, (1.0 + level) / 2.0),
         level,
         resamples,
         seed,
@@ -154,6 +195,34 @@ mod tests {
         let r3 = bootstrap_median_diff_ci(&a, &b, 2000, 0.95, 8).unwrap();
         assert_ne!(r1, r3, "the seed must matter");
         assert!(bootstrap_median_diff_ci(&a, &b, 0, 0.95, 7).is_err());
+    }
+
+    #[test]
+    fn ratio_ci_scales_with_the_first_sample_and_matches_the_log_difference() {
+        // The same seed draws the same indices, so scaling `a` by k scales every resampled
+        // ratio by k (exactly, for a power of two), and the estimate is the ratio of medians.
+        let a: Vec<f64> = (0..20).map(|i| 12.0 + (i % 6) as f64 * 0.7).collect();
+        let b: Vec<f64> = (0..20).map(|i| 9.0 + (i % 4) as f64 * 0.9).collect();
+        let r = bootstrap_median_ratio_ci(&a, &b, 4000, 0.95, 3).unwrap();
+        let ma = quantile_sorted(&sorted(&a), 0.5);
+        let mb = quantile_sorted(&sorted(&b), 0.5);
+        assert_eq!(r.estimate, ma / mb);
+        assert!(r.lo < r.estimate && r.estimate < r.hi, "{r:?}");
+        let a4: Vec<f64> = a.iter().map(|x| x * 4.0).collect();
+        let r4 = bootstrap_median_ratio_ci(&a4, &b, 4000, 0.95, 3).unwrap();
+        assert_eq!((r4.lo, r4.hi), (r.lo * 4.0, r.hi * 4.0));
+        // A ratio is a difference of logs: the log-ratio interval equals the difference
+        // interval of the logged samples (log is monotone, so medians and quantiles commute
+        // with it up to the interpolation between two order statistics; n is even here, so
+        // check only that the intervals nest within a small tolerance).
+        let la: Vec<f64> = a.iter().map(|x| x.ln()).collect();
+        let lb: Vec<f64> = b.iter().map(|x| x.ln()).collect();
+        let d = bootstrap_median_diff_ci(&la, &lb, 4000, 0.95, 3).unwrap();
+        assert!(
+            (d.lo - r.lo.ln()).abs() < 0.02 && (d.hi - r.hi.ln()).abs() < 0.02,
+            "{d:?} {r:?}"
+        );
+        assert!(bootstrap_median_ratio_ci(&a, &[1.0, 0.0], 10, 0.95, 3).is_err());
     }
 
     #[test]

@@ -15,7 +15,10 @@ mod mann_whitney;
 pub use curves::{first_above, moving_average, overtake_generation, trapezoid_auc};
 pub(crate) use descriptive::quantile_sorted;
 pub use descriptive::{Summary, describe, mean, mean_ci, median, quantile, sd};
-pub use effect::{BootstrapCi, bootstrap_median_diff_ci, cliffs_delta, vargha_delaney_a12};
+pub use effect::{
+    BootstrapCi, bootstrap_median_diff_ci, bootstrap_median_ratio_ci, cliffs_delta,
+    vargha_delaney_a12,
+};
 pub use holm::holm;
 pub use mann_whitney::{Alternative, MannWhitney, Method, exact_u_counts, mann_whitney_u};
 

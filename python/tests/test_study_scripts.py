@@ -1,0 +1,88 @@
+"""The study's routing scripts (scripts/robustness_contrasts.py, scripts/contrasts.py) against
+hand-computed aggregates and exact Mann–Whitney p-values."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from math import comb
+from pathlib import Path
+
+from test_scope import ROOT, scope_bin
+
+
+def write_table(path: Path, rows):
+    """A `scope evaluate --format csv` table with only the columns the script reads."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["arm", "run", "seed", "condition", "trial", "distance_m", "tipped_over"])
+        for arm, run, cond, trial, d in rows:
+            w.writerow([arm, run, 200 + run, cond, trial, d, "false"])
+
+
+def run_script(*args):
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/robustness_contrasts.py"), *args],
+        check=True, capture_output=True, text=True, env=env,
+    )
+    return json.loads(out.stdout)
+
+
+def test_retained_aggregates_and_the_exact_one_sided_p(tmp_path):
+    # Arm "closed" keeps 0.9 and 0.7 (+ 0.01 per run) of its flat distance in two trials under
+    # "push" (median 0.8 + 0.01 run); arm "open" keeps less. Runs 0-2 of each arm; no ties, so
+    # the p-value is the exact one.
+    rows = []
+    for run in range(3):
+        flat_c, flat_o = 10.0 + run, 8.0 + run
+        rows += [("closed", run, "flat", 1, flat_c), ("open", run, "flat", 1, flat_o)]
+        rows += [("closed", run, "push", t, flat_c * (r + 0.01 * run)) for t, r in ((1, 0.9), (2, 0.7))]
+        rows += [("closed", run, "noise", 1, flat_c * 0.5)]
+        rows += [("open", run, "push", 1, flat_o * (0.3 + 0.1 * run))]
+        rows += [("open", run, "noise", 1, flat_o)]
+    table = tmp_path / "t.csv"
+    write_table(table, rows)
+    r = run_script(
+        "--table", f"s={table}",
+        "--aggregate", "perturb=s:*,!noise",
+        "--aggregate", "all=s:*",
+        "--contrast", "closed:greater:open",
+    )
+    assert r["aggregates"]["perturb"]["conditions"] == ["push"]
+    assert r["aggregates"]["all"]["conditions"] == ["push", "noise"]
+    closed = r["values"]["perturb"]["closed"]
+    assert all(abs(v - w) < 1e-12 for v, w in zip(closed, (0.8, 0.81, 0.82))), closed
+    opened = r["values"]["perturb"]["open"]
+    assert all(abs(v - w) < 1e-12 for v, w in zip(opened, (0.3, 0.4, 0.5))), opened
+    every_closed = r["values"]["all"]["closed"]
+    assert all(abs(v - w) < 1e-12 for v, w in zip(every_closed, (0.65, 0.655, 0.66)))
+    # Every "closed" value beats every "open" one on `perturb`: the exact one-sided p of
+    # Mann-Whitney with n1 = n2 = 3 is 1 / C(6, 3) = 0.05; on `all` (0.65-0.66 against 0.65,
+    # 0.7, 0.75) "closed" is the smaller, so p is above 0.5.
+    perturb, every = r["contrasts"]
+    assert perturb["aggregate"] == "perturb" and abs(perturb["p"] - 1 / comb(6, 3)) < 1e-12
+    assert every["p"] > 0.5
+    # Holm over the two: min(1, 2 * 0.05) for the smaller.
+    assert abs(perturb["p_holm"] - 0.1) < 1e-12
+
+
+def test_contrasts_reads_best_so_far_and_gives_the_ratio_of_medians(tmp_path):
+    stats = {"methods": [
+        {"name": "a", "final_values": [1.0, 2.0, 3.0], "best_values": [4.0, 6.0, 8.0]},
+        {"name": "b", "final_values": [1.0, 2.0, 3.0], "best_values": [2.0, 3.0, 3.5]},
+    ]}
+    path = tmp_path / "stats.json"
+    path.write_text(json.dumps(stats))
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path),
+         "a:greater:b:best", "a:two-sided:b"],
+        check=True, capture_output=True, text=True, env=env,
+    ).stdout
+    best, final = json.loads(out)["contrasts"]
+    assert best["measure"] == "best" and final["measure"] == "final"
+    assert best["median_ratio_ci95"]["estimate"] == 2.0  # 6 / 3
+    assert final["median_ratio_ci95"]["estimate"] == 1.0
+    assert abs(best["p"] - 0.05) < 1e-12  # exact, no ties: 1 of the C(6, 3) = 20 splits
