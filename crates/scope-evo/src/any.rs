@@ -6,7 +6,10 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Batch, Cmaes, EsConfig, EvoError, GaConfig, Optimizer, SepCmaes, Snes, SteadyStateGa};
+use crate::{
+    Batch, Cmaes, EsConfig, EvoError, GaConfig, MapElites, MapElitesConfig, Optimizer, SepCmaes,
+    Snes, SteadyStateGa,
+};
 
 /// The optimisers of this crate, by their config names (serde: kebab-case).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -20,25 +23,45 @@ pub enum Algorithm {
     SepCmaes,
     /// `snes`: separable NES ([`Snes`], options [`EsConfig`]); O(n) per sample.
     Snes,
+    /// `map-elites`: quality diversity over a grid of behaviour descriptors ([`MapElites`],
+    /// options [`MapElitesConfig`], built by [`AnyOptimizer::map_elites`]); needs a descriptor
+    /// with every evaluation.
+    MapElites,
 }
 
 impl Algorithm {
-    /// All of them, in this order: `ssga`, `cmaes`, `sep-cmaes`, `snes`.
-    pub const ALL: [Algorithm; 4] = [
+    /// The optimisers that need only a fitness per evaluation, those [`AnyOptimizer::new`]
+    /// builds from the GA and ES options: `ssga`, `cmaes`, `sep-cmaes`, `snes`.
+    pub const FITNESS_ONLY: [Algorithm; 4] = [
         Algorithm::Ssga,
         Algorithm::Cmaes,
         Algorithm::SepCmaes,
         Algorithm::Snes,
     ];
 
-    /// The config name: `ssga`, `cmaes`, `sep-cmaes` or `snes`.
+    /// Every name a config may give: [`Algorithm::FITNESS_ONLY`], then `map-elites`.
+    pub const ALL: [Algorithm; 5] = [
+        Algorithm::Ssga,
+        Algorithm::Cmaes,
+        Algorithm::SepCmaes,
+        Algorithm::Snes,
+        Algorithm::MapElites,
+    ];
+
+    /// The config name: `ssga`, `cmaes`, `sep-cmaes`, `snes` or `map-elites`.
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::Ssga => "ssga",
             Algorithm::Cmaes => "cmaes",
             Algorithm::SepCmaes => "sep-cmaes",
             Algorithm::Snes => "snes",
+            Algorithm::MapElites => "map-elites",
         }
+    }
+
+    /// Whether it keeps an archive of behaviours (and so needs a descriptor per evaluation).
+    pub fn is_quality_diversity(self) -> bool {
+        self == Algorithm::MapElites
     }
 
     /// The algorithm called `name` (exactly one of [`Algorithm::name`]'s values); the error
@@ -50,7 +73,7 @@ impl Algorithm {
             .ok_or_else(|| EvoError::InvalidConfig {
                 field: "optimizer.algorithm",
                 value: format!("{name:?}"),
-                reason: "must be one of ssga, cmaes, sep-cmaes, snes".into(),
+                reason: "must be one of ssga, cmaes, sep-cmaes, snes, map-elites".into(),
             })
     }
 }
@@ -84,12 +107,15 @@ pub enum AnyOptimizer {
     SepCmaes(SepCmaes),
     /// SNES.
     Snes(Snes),
+    /// MAP-Elites.
+    MapElites(MapElites),
 }
 
 impl AnyOptimizer {
     /// A new optimiser of kind `algorithm` for genomes of `genome_len` genes, seeded with
     /// `seed`: the GA reads `ga` (and ignores `es`), the evolution strategies read `es` (and
-    /// ignore `ga`). Validates the options it reads.
+    /// ignore `ga`). Validates the options it reads. `map-elites` is built by
+    /// [`AnyOptimizer::map_elites`] (its options are its own): here it is an error.
     pub fn new(
         algorithm: Algorithm,
         ga: &GaConfig,
@@ -104,7 +130,33 @@ impl AnyOptimizer {
             Algorithm::Cmaes => AnyOptimizer::Cmaes(Cmaes::new(es, genome_len, seed)?),
             Algorithm::SepCmaes => AnyOptimizer::SepCmaes(SepCmaes::new(es, genome_len, seed)?),
             Algorithm::Snes => AnyOptimizer::Snes(Snes::new(es, genome_len, seed)?),
+            Algorithm::MapElites => {
+                return Err(EvoError::InvalidConfig {
+                    field: "optimizer.algorithm",
+                    value: "\"map-elites\"".into(),
+                    reason: "needs its archive and emitter options (a [qd] table)".into(),
+                });
+            }
         })
+    }
+
+    /// A MAP-Elites run of `config` for genomes of `genome_len` genes, seeded with `seed`.
+    pub fn map_elites(
+        config: MapElitesConfig,
+        genome_len: usize,
+        seed: u64,
+    ) -> Result<AnyOptimizer, EvoError> {
+        Ok(AnyOptimizer::MapElites(MapElites::new(
+            config, genome_len, seed,
+        )?))
+    }
+
+    /// The MAP-Elites state, if that is what it is (its archive and QD metrics).
+    pub fn as_map_elites(&self) -> Option<&MapElites> {
+        match self {
+            AnyOptimizer::MapElites(m) => Some(m),
+            _ => None,
+        }
     }
 
     /// Which kind it is.
@@ -114,6 +166,7 @@ impl AnyOptimizer {
             AnyOptimizer::Cmaes(_) => Algorithm::Cmaes,
             AnyOptimizer::SepCmaes(_) => Algorithm::SepCmaes,
             AnyOptimizer::Snes(_) => Algorithm::Snes,
+            AnyOptimizer::MapElites(_) => Algorithm::MapElites,
         }
     }
 
@@ -124,6 +177,7 @@ impl AnyOptimizer {
             AnyOptimizer::Cmaes(o) => o,
             AnyOptimizer::SepCmaes(o) => o,
             AnyOptimizer::Snes(o) => o,
+            AnyOptimizer::MapElites(o) => o,
         }
     }
 
@@ -134,6 +188,7 @@ impl AnyOptimizer {
             AnyOptimizer::Cmaes(o) => o,
             AnyOptimizer::SepCmaes(o) => o,
             AnyOptimizer::Snes(o) => o,
+            AnyOptimizer::MapElites(o) => o,
         }
     }
 }
@@ -191,14 +246,14 @@ mod tests {
         }
         assert_eq!(
             Algorithm::parse("cma-es").unwrap_err().to_string(),
-            "optimizer.algorithm = \"cma-es\": must be one of ssga, cmaes, sep-cmaes, snes"
+            "optimizer.algorithm = \"cma-es\": must be one of ssga, cmaes, sep-cmaes, snes, map-elites"
         );
     }
 
     #[test]
     fn new_builds_the_named_kind() {
         let (ga, es) = (GaConfig::default(), EsConfig::default());
-        for a in Algorithm::ALL {
+        for a in Algorithm::FITNESS_ONLY {
             let opt = AnyOptimizer::new(a, &ga, &es, 12, 1).unwrap();
             assert_eq!(opt.algorithm(), a);
             assert_eq!(opt.name(), a.name());
@@ -209,6 +264,7 @@ mod tests {
             sigma0: -1.0,
             ..EsConfig::default()
         };
+        assert!(AnyOptimizer::new(Algorithm::MapElites, &ga, &es, 12, 1).is_err());
         // The GA ignores the ES options; the ESs reject them.
         AnyOptimizer::new(Algorithm::Ssga, &ga, &bad, 12, 1).unwrap();
         let e = AnyOptimizer::new(Algorithm::Snes, &ga, &bad, 12, 1).unwrap_err();

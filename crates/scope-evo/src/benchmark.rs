@@ -384,7 +384,7 @@ mod tests {
         );
         assert!(r.best_f.is_finite() && r.best_f > 0.0);
         // A target the first evaluation already meets: hit at 1, stop after batch 0.
-        for a in Algorithm::ALL {
+        for a in Algorithm::FITNESS_ONLY {
             let r = minimize(a, Function::Sphere, 4, 3, 0.0, 0.5, 100.0, 10_000, None).unwrap();
             assert_eq!(r.evaluations_to_target, Some(1), "{a}");
             let batch0 = if a == Algorithm::Ssga { 100 } else { 8 };
@@ -394,7 +394,7 @@ mod tests {
 
     #[test]
     fn every_algorithm_makes_progress_on_the_sphere() {
-        for a in Algorithm::ALL {
+        for a in Algorithm::FITNESS_ONLY {
             let r = minimize(a, Function::Sphere, 5, 11, 1.0, 0.5, 1e-3, 20_000, None).unwrap();
             assert!(r.reached, "{a}: {r:?}");
         }

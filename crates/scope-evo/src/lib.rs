@@ -7,7 +7,7 @@
 //! | `cmaes` | [`Cmaes`] | [`EsConfig`] | O(n²) (+ O(n³) every few generations) | up to a few hundred genes |
 //! | `sep-cmaes` | [`SepCmaes`] | [`EsConfig`] | O(n) | thousands of genes (the 5400-gene raw genome) |
 //! | `snes` | [`Snes`] | [`EsConfig`] | O(n) | thousands of genes |
-//! | quality diversity (`scope optimize --algorithm map-elites`; not yet a run's `Algorithm`) | [`MapElites`] | [`MapElitesConfig`] | O(n) + an archive insertion | a map of diverse elites (quality diversity); needs a behaviour descriptor per evaluation |
+//! | quality diversity (`map-elites`: `scope optimize`, or a run with a `[qd]` table) | [`MapElites`] | [`MapElitesConfig`] | O(n) + an archive insertion | a map of diverse elites (quality diversity); needs a behaviour descriptor per evaluation |
 //!
 //! Every optimiser implements [`Optimizer`]: it proposes genomes ([`Optimizer::ask`]), the
 //! caller evaluates them and reports the fitnesses ([`Optimizer::tell`]; **higher is better**

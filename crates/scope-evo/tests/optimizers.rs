@@ -40,7 +40,7 @@ fn run(opt: &mut AnyOptimizer, g: u64) -> Vec<scope_evo::Batch> {
 
 #[test]
 fn generations_are_numbered_like_the_ssga() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         let mut opt = new(a, 6, 1);
         assert!(!opt.is_initialised());
         assert_eq!((opt.generation(), opt.evaluations()), (0, 0));
@@ -66,7 +66,7 @@ fn generations_are_numbered_like_the_ssga() {
 
 #[test]
 fn ask_twice_is_the_same_batch_and_consumes_nothing() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         let mut opt = new(a, 5, 2);
         for _ in 0..3 {
             let first = opt.ask().unwrap();
@@ -86,7 +86,7 @@ fn ask_twice_is_the_same_batch_and_consumes_nothing() {
 
 #[test]
 fn rejected_tells_leave_the_state_unchanged() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         let mut opt = new(a, 5, 3);
         assert_eq!(opt.tell(&[1.0]).unwrap_err(), EvoError::NotAsked, "{a}");
         run(&mut opt, 2);
@@ -118,7 +118,7 @@ fn rejected_tells_leave_the_state_unchanged() {
 
 #[test]
 fn same_seed_same_run_other_seed_other_run() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         let (mut x, mut y, mut z) = (new(a, 7, 5), new(a, 7, 5), new(a, 7, 6));
         let (lx, ly, lz) = (run(&mut x, 30), run(&mut y, 30), run(&mut z, 30));
         assert_eq!(lx, ly, "{a}");
@@ -158,7 +158,7 @@ fn check_resume(a: Algorithm, n: usize, cut: u64, total: u64, pending: bool) {
 
 #[test]
 fn serde_round_trip_continues_bit_identically() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         for (cut, pending) in [(0, false), (0, true), (17, false), (17, true)] {
             check_resume(a, 8, cut, 60, pending);
         }
@@ -261,7 +261,7 @@ fn the_strategies_maximise() {
             AnyOptimizer::Cmaes(o) => o.mean().to_vec(),
             AnyOptimizer::SepCmaes(o) => o.mean().to_vec(),
             AnyOptimizer::Snes(o) => o.mean().to_vec(),
-            AnyOptimizer::Ssga(_) => unreachable!(),
+            AnyOptimizer::Ssga(_) | AnyOptimizer::MapElites(_) => unreachable!(),
         };
         assert!(fitness(&mean) > -1e-6, "{a}: {mean:?}");
     }
@@ -430,7 +430,7 @@ fn edge_sizes_work() {
 /// are ignored and the runs stay bit-identical, batch for batch.
 #[test]
 fn telling_evaluations_with_descriptors_is_telling_the_fitness() {
-    for a in Algorithm::ALL {
+    for a in Algorithm::FITNESS_ONLY {
         let (mut plain, mut rich) = (new(a, 6, 3), new(a, 6, 3));
         assert_eq!(rich.descriptor_dims(), 0, "{a}");
         for _ in 0..5 {

@@ -451,6 +451,7 @@ fn evolve_json(
                 force,
                 stop: stop2.clone(),
                 observer: Some(&mut observer),
+                ..RunOptions::default()
             },
         )
     });

@@ -300,6 +300,105 @@ impl OptimizerConfig {
     }
 }
 
+/// The behaviour descriptor a gait map is indexed by.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum QdDescriptor {
+    /// Per leg, the fraction of control steps its foot touches the ground (Cully et al. 2015):
+    /// one dimension per leg of the robot, each over [0, 1].
+    #[default]
+    DutyFactor,
+}
+
+/// The archive of a gait map.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum QdArchive {
+    /// `bins` equal bins per descriptor dimension (`bins^dims` cells).
+    #[default]
+    Grid,
+}
+
+/// MAP-Elites' variation operator.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum QdEmitter {
+    /// `x' = x_i + σ_iso·N(0, I) + σ_line·N(0, 1)·(x_j − x_i)` (Vassiliades & Mouret 2018).
+    #[default]
+    IsoLine,
+    /// `x' = x_i + σ·N(0, I)`.
+    Gaussian,
+}
+
+/// `[qd]`: the gait map of `optimizer.algorithm = "map-elites"` (read only by it). The budget is
+/// `run.evaluations` (whole batches) or `run.generations` batches after the first.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct QdConfig {
+    /// What indexes the map: `duty-factor` (the only one).
+    pub descriptor: QdDescriptor,
+    /// Bins per descriptor dimension (default 5, as Cully et al.: 5⁶ = 15 625 cells on a
+    /// hexapod).
+    pub bins: usize,
+    /// `grid` (the only one).
+    pub archive: QdArchive,
+    /// `iso-line` (default) or `gaussian`.
+    pub emitter: QdEmitter,
+    /// σ_iso of the iso+line emitter (default 0.02: Vassiliades & Mouret's 0.01 on genes in
+    /// [0, 1], scaled to the genes' [−1, 1]).
+    pub iso_sigma: f64,
+    /// σ_line of the iso+line emitter (default 0.2).
+    pub line_sigma: f64,
+    /// σ of the Gaussian emitter (default 0.05).
+    pub sigma: f64,
+    /// Genomes per batch (default 100), each batch evaluated on all `--jobs` threads.
+    pub batch: usize,
+    /// Uniform random genomes in `bounds` to start with (default 100, the GA's population).
+    pub initial: usize,
+    /// Per-gene bounds every genome is clipped into (default [−1, 1], the GA's initial range).
+    pub bounds: [f64; 2],
+}
+
+impl Default for QdConfig {
+    fn default() -> Self {
+        QdConfig {
+            descriptor: QdDescriptor::DutyFactor,
+            bins: 5,
+            archive: QdArchive::Grid,
+            emitter: QdEmitter::IsoLine,
+            iso_sigma: 0.02,
+            line_sigma: 0.2,
+            sigma: 0.05,
+            batch: 100,
+            initial: 100,
+            bounds: [-1.0, 1.0],
+        }
+    }
+}
+
+impl QdConfig {
+    /// MAP-Elites' options for a robot of `legs` legs: `bins` bins over [0, 1] per leg, x0 = 0,
+    /// QD offset 0 (a distance is ≥ 0, so the QD score is the sum of the elites' distances).
+    pub fn map_elites(&self, legs: usize) -> scope_evo::MapElitesConfig {
+        scope_evo::MapElitesConfig {
+            bins: vec![self.bins; legs],
+            ranges: vec![[0.0, 1.0]; legs],
+            emitter: match self.emitter {
+                QdEmitter::IsoLine => scope_evo::Emitter::IsoLine {
+                    iso_sigma: self.iso_sigma,
+                    line_sigma: self.line_sigma,
+                },
+                QdEmitter::Gaussian => scope_evo::Emitter::Gaussian { sigma: self.sigma },
+            },
+            batch: self.batch,
+            initial: self.initial,
+            x0: 0.0,
+            bounds: Some(self.bounds),
+            qd_offset: 0.0,
+        }
+    }
+}
+
 /// A whole experiment.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -316,6 +415,10 @@ pub struct Config {
     pub compression: CompressionConfig,
     /// The simulated robot, control loop and trials.
     pub sim: SimConfig,
+    /// The gait map of `optimizer.algorithm = "map-elites"` (absent otherwise, so every other
+    /// config keeps its hash).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qd: Option<QdConfig>,
 }
 
 impl Config {
@@ -427,6 +530,7 @@ impl Config {
         self.sim
             .validate()
             .map_err(|e| ConfigError::Section(format!("{e}")))?;
+        self.validate_qd()?;
         if let Some(e) = self.compression.energy {
             if !(e > 0.0 && e <= 1.0) {
                 return Err(invalid(
@@ -445,6 +549,85 @@ impl Config {
                     ),
                 ));
             }
+        }
+        Ok(())
+    }
+}
+
+impl Config {
+    /// `optimizer.algorithm = "map-elites"` and `[qd]` go together, in reset mode, in a world
+    /// whose trials repeat (every batch is evaluated in parallel from fresh simulators, so a
+    /// random draw would be the same for every genome). The cell count is checked against the
+    /// robot in [`crate::setup::RunSetup::resolve`].
+    fn validate_qd(&self) -> Result<(), ConfigError> {
+        let invalid = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        };
+        let me = self.optimizer.algorithm == Algorithm::MapElites;
+        match (&self.qd, me) {
+            (None, false) => return Ok(()),
+            (None, true) => {
+                return Err(invalid(
+                    "optimizer.algorithm",
+                    "\"map-elites\"".into(),
+                    "needs a [qd] table (its archive and emitter; `[qd]` alone takes the defaults)",
+                ));
+            }
+            (Some(_), false) => {
+                return Err(invalid(
+                    "qd",
+                    "a [qd] table".into(),
+                    &format!(
+                        "is read only by optimizer.algorithm = \"map-elites\" (this config's is {})",
+                        self.optimizer.algorithm
+                    ),
+                ));
+            }
+            (Some(_), true) => {}
+        }
+        let Some(q) = &self.qd else { return Ok(()) };
+        if q.bins == 0 {
+            return Err(invalid("qd.bins", "0".into(), "must be at least 1"));
+        }
+        if q.batch == 0 {
+            return Err(invalid("qd.batch", "0".into(), "must be at least 1"));
+        }
+        for (field, v) in [
+            ("qd.iso_sigma", q.iso_sigma),
+            ("qd.line_sigma", q.line_sigma),
+            ("qd.sigma", q.sigma),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    field,
+                    v.to_string(),
+                    "must be a finite number >= 0",
+                ));
+            }
+        }
+        let [lo, hi] = q.bounds;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(invalid(
+                "qd.bounds",
+                format!("[{lo}, {hi}]"),
+                "must be finite [lo, hi] with lo < hi",
+            ));
+        }
+        if self.sim.mode != scope_sim::TrialMode::Reset {
+            return Err(invalid(
+                "sim.mode",
+                format!("{:?}", self.sim.mode).to_lowercase(),
+                "must be \"reset\" for map-elites (every genome's trial starts from the keyframe, as Cully et al.'s do)",
+            ));
+        }
+        if self.sim.is_random() {
+            return Err(invalid(
+                "sim",
+                "sensor noise, a random push direction or sim.randomize".into(),
+                "are not supported with map-elites yet: its batches are evaluated in parallel from freshly seeded simulators, so every genome would see the same draw",
+            ));
         }
         Ok(())
     }

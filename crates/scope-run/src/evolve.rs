@@ -21,9 +21,9 @@ use scope_evo::{AnyOptimizer, Evaluation, Optimizer};
 use crate::Interrupted;
 use crate::config::Config;
 use crate::error::io_err;
-use crate::eval::Evaluator;
+use crate::eval::{Evaluator, par_evaluate};
 use crate::io::write_atomic;
-use crate::run_folder::{Checkpoint, EvaluationsCsv, RunFolder, read_summary};
+use crate::run_folder::{ArchiveFile, Checkpoint, EvaluationsCsv, QdRow, RunFolder, read_summary};
 use crate::setup::RunSetup;
 
 // The records, the error and the choices, where the first releases had them.
@@ -62,6 +62,9 @@ pub struct RunOptions<'a> {
     pub stop: Arc<AtomicUsize>,
     /// Called after every batch.
     pub observer: Option<&'a mut dyn FnMut(&BatchInfo)>,
+    /// Threads for a batch of independent trials (a gait map's: MAP-Elites in reset mode);
+    /// the other optimisers evaluate in order on one thread. Results do not depend on it.
+    pub jobs: usize,
 }
 
 impl Default for RunOptions<'_> {
@@ -71,6 +74,7 @@ impl Default for RunOptions<'_> {
             force: false,
             stop: Arc::new(AtomicUsize::new(0)),
             observer: None,
+            jobs: 1,
         }
     }
 }
@@ -212,13 +216,16 @@ fn fresh_state(setup: RunSetup, folder: &RunFolder) -> Result<(RunSetup, Loop), 
         folder.write_json(files::INPUTS, &setup.choices)?;
     }
     let eval = Evaluator::new(&setup)?;
-    let opt = AnyOptimizer::new(
-        cfg.optimizer.algorithm,
-        &cfg.ga,
-        &cfg.optimizer.es(),
-        setup.size.genes,
-        cfg.run.seed,
-    )
+    let opt = match setup.map_elites() {
+        Some(me) => AnyOptimizer::map_elites(me, setup.size.genes, cfg.run.seed),
+        None => AnyOptimizer::new(
+            cfg.optimizer.algorithm,
+            &cfg.ga,
+            &cfg.optimizer.es(),
+            setup.size.genes,
+            cfg.run.seed,
+        ),
+    }
     .map_err(|e| EvolveError::Ga(e.to_string()))?;
     let csv = EvaluationsCsv::create(&folder.path(files::EVALUATIONS))?;
     let state = Loop {
@@ -288,17 +295,26 @@ fn evolve_loop(
     while !st.opt.is_initialised() || st.opt.generation() < generations {
         let t0 = Instant::now();
         let batch = st.opt.ask().map_err(ga_err)?;
-        let evals = st.eval.evaluate_batch(&batch.genomes)?;
+        // A gait map's trials are independent (reset mode, nothing random: validated), so its
+        // batch runs on every thread; the others run in order, as their results depend on it.
+        let qd = st.opt.descriptor_dims() > 0;
+        let evals = if qd {
+            par_evaluate(setup, opts.jobs.max(1), &batch.genomes)?
+        } else {
+            st.eval.evaluate_batch(&batch.genomes)?
+        };
         st.stats.record(batch.generation, &batch.genomes, &evals);
-        // Descriptors are for archive-based optimisers; none of the current ones asks for one.
         let told: Vec<Evaluation> = evals
             .iter()
             .map(|e| Evaluation {
                 fitness: e.fitness,
-                descriptor: None,
+                descriptor: qd.then(|| e.trial.duty_factor.clone()),
             })
             .collect();
         st.opt.tell_evaluations(&told).map_err(ga_err)?;
+        if let Some(me) = st.opt.as_map_elites() {
+            st.stats.qd.push(qd_row(batch.generation, me));
+        }
         let generation = st.opt.generation();
         // The first of the batch's best (a tie keeps the earlier genome).
         let top = evals
@@ -346,7 +362,22 @@ fn evolve_loop(
     finish(setup, folder, st, hash, last_best)
 }
 
-/// Syncs the CSV and writes the checkpoint, then `progress.json`.
+/// The archive's metrics after batch `batch`.
+fn qd_row(batch: u64, me: &scope_evo::MapElites) -> QdRow {
+    let q = me.stats();
+    QdRow {
+        batch,
+        evaluations: scope_evo::Optimizer::evaluations(me),
+        elites: q.elites,
+        coverage: q.coverage,
+        qd_score: q.qd_score,
+        qd_offset: q.qd_offset,
+        max_fitness: q.max_fitness,
+        mean_fitness: q.mean_fitness,
+    }
+}
+
+/// Syncs the CSV and writes the checkpoint, then `progress.json` (and a gait map's `qd.csv`).
 fn write_checkpoint(
     cfg: &Config,
     folder: &RunFolder,
@@ -354,6 +385,9 @@ fn write_checkpoint(
     hash: &str,
 ) -> Result<PathBuf, EvolveError> {
     let csv_len = st.csv.sync()?;
+    if !st.stats.qd.is_empty() {
+        folder.write_qd_csv(&st.stats.qd)?;
+    }
     let path = folder.write_checkpoint(&Checkpoint {
         version: env!("CARGO_PKG_VERSION").into(),
         config_hash: hash.into(),
@@ -428,6 +462,20 @@ fn finish(
             ..best.clone()
         };
         folder.write_json(files::FINAL, &last)?;
+    }
+    if let (Some(me), Some(stats)) = (st.opt.as_map_elites(), st.stats.qd.last()) {
+        folder.write_qd_csv(&st.stats.qd)?;
+        let archive = me.archive();
+        folder.write_json(
+            files::ARCHIVE,
+            &ArchiveFile {
+                bins: me.config().bins.clone(),
+                ranges: me.config().ranges.clone(),
+                legs: setup.robot.legs.clone(),
+                stats: stats.clone(),
+                elites: archive.elites().to_vec(),
+            },
+        )?;
     }
     folder.write_finished(&best, &summary, cfg)?;
     Ok(Outcome::Finished(summary))

@@ -39,10 +39,14 @@ pub mod files {
     pub const CHECKPOINT: &str = "checkpoint.json";
     /// What the run chose at its start (e.g. the energy-chosen k2), when it chose anything.
     pub const INPUTS: &str = "inputs.json";
+    /// A gait map's metrics after every batch (MAP-Elites runs).
+    pub const QD: &str = "qd.csv";
+    /// A gait map's final archive: every elite's cell, descriptor, fitness and genome.
+    pub const ARCHIVE: &str = "archive.json";
     /// The lock file that keeps a second writer out (`crate::run_lock`).
     pub const LOCK: &str = crate::run_lock::LOCK_FILE;
     /// Every file a run writes (what `--force` removes; the lock stays with its holder).
-    pub const ALL: [&str; 8] = [
+    pub const ALL: [&str; 10] = [
         CONFIG,
         EVALUATIONS,
         SUMMARY,
@@ -51,6 +55,8 @@ pub mod files {
         PROGRESS,
         CHECKPOINT,
         INPUTS,
+        QD,
+        ARCHIVE,
     ];
 }
 
@@ -89,6 +95,46 @@ pub struct RunStats {
     pub tip_resets: u64,
     /// Wall time spent evaluating, summed over all sessions of the run (s).
     pub wall_s: f64,
+    /// A gait map's metrics after every batch (empty for other optimisers), so `qd.csv` is
+    /// rewritten whole from the checkpoint's totals.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub qd: Vec<QdRow>,
+}
+
+/// One row of `qd.csv`: the archive after a batch.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct QdRow {
+    /// The batch (0 = the first).
+    pub batch: u64,
+    /// Evaluations done after it.
+    pub evaluations: u64,
+    /// Filled cells.
+    pub elites: usize,
+    /// Filled cells ÷ cells.
+    pub coverage: f64,
+    /// `Σ (fitness − qd_offset)` over the elites.
+    pub qd_score: f64,
+    /// The offset of `qd_score` (0: distances are ≥ 0).
+    pub qd_offset: f64,
+    /// The best elite's distance (m).
+    pub max_fitness: f64,
+    /// The elites' mean distance (m).
+    pub mean_fitness: f64,
+}
+
+/// `archive.json`: a finished gait map.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ArchiveFile {
+    /// Bins per descriptor dimension (one per leg).
+    pub bins: Vec<usize>,
+    /// `[lo, hi]` of each dimension.
+    pub ranges: Vec<[f64; 2]>,
+    /// The robot's legs, in descriptor order.
+    pub legs: Vec<String>,
+    /// The final metrics.
+    pub stats: QdRow,
+    /// The elites, in the order their cells were first filled.
+    pub elites: Vec<scope_evo::Elite>,
 }
 
 /// What `checkpoint.json` holds: everything a resumed run needs to continue bit-identically.
@@ -282,6 +328,7 @@ impl RunStats {
             sim_faults: 0,
             tip_resets: 0,
             wall_s: 0.0,
+            qd: Vec::new(),
         }
     }
 
@@ -347,6 +394,20 @@ impl RunFolder {
     pub fn write_json<T: Serialize>(&self, name: &str, v: &T) -> Result<(), EvolveError> {
         let p = self.path(name);
         write_atomic(&p, &json_bytes(v)).map_err(io_err(&p))
+    }
+
+    /// Writes `qd.csv` whole from `rows`, atomically (a resumed run's rows are its checkpoint's).
+    pub fn write_qd_csv(&self, rows: &[QdRow]) -> Result<(), EvolveError> {
+        let p = self.path(files::QD);
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r)
+                .map_err(|e| io_err(&p)(std::io::Error::other(e)))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| io_err(&p)(std::io::Error::other(e.to_string())))?;
+        write_atomic(&p, &bytes).map_err(io_err(&p))
     }
 
     /// Removes every file a run writes (for `--force` and for restarting a run that never

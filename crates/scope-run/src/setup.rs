@@ -80,14 +80,22 @@ impl RunSetup {
                         .into(),
             });
         }
+        if let Some(qd) = &cfg.qd {
+            // The archive's size is known only with the robot: bins^legs cells.
+            scope_evo::MapElites::new(qd.map_elites(robot.legs.len()), size.genes, cfg.run.seed)
+                .map_err(|e| ConfigError::Invalid {
+                    field: "qd.bins".into(),
+                    value: qd.bins.to_string(),
+                    allowed: format!(
+                        "gives a grid of {}^{} cells for this robot's {} legs: {e}",
+                        qd.bins,
+                        robot.legs.len(),
+                        robot.legs.len()
+                    ),
+                })?;
+        }
         if let Some(budget) = cfg.run.evaluations {
-            let (first, per) = match cfg.optimizer.algorithm {
-                scope_evo::Algorithm::Ssga => (cfg.ga.population as u64, 2),
-                _ => {
-                    let l = cfg.optimizer.es().lambda(size.genes) as u64;
-                    (l, l)
-                }
-            };
+            let (first, per) = batch_sizes(cfg, size.genes);
             eff.run.generations = generations_for_budget(budget, first, per);
             eff.run.evaluations = None;
         }
@@ -114,11 +122,16 @@ impl RunSetup {
     /// Evaluations a whole run does: the first batch plus every later one (population + 2 per
     /// generation for the GA, λ per generation for an ES).
     pub fn evaluations(&self) -> u64 {
-        let g = self.generations();
-        match self.config.optimizer.algorithm {
-            scope_evo::Algorithm::Ssga => self.config.ga.population as u64 + 2 * g,
-            _ => self.config.optimizer.es().lambda(self.size.genes) as u64 * (g + 1),
-        }
+        let (first, per) = batch_sizes(&self.config, self.size.genes);
+        first + per * self.generations()
+    }
+
+    /// MAP-Elites' options for this robot, if the run is a gait map.
+    pub fn map_elites(&self) -> Option<scope_evo::MapElitesConfig> {
+        self.config
+            .qd
+            .as_ref()
+            .map(|q| q.map_elites(self.robot.legs.len()))
     }
 
     /// A fresh policy of this setup (no genome loaded, no fitted state).
@@ -145,6 +158,22 @@ impl RunSetup {
             self.config.run.seed,
             inputs::seeds::CONDITIONS,
         ));
+    }
+}
+
+/// The first batch's size and every later one's for a genome of `genes` genes: the GA's
+/// population then 2 children, an ES's λ each time, MAP-Elites' `qd.batch` each time.
+pub fn batch_sizes(cfg: &Config, genes: usize) -> (u64, u64) {
+    match cfg.optimizer.algorithm {
+        scope_evo::Algorithm::Ssga => (cfg.ga.population as u64, 2),
+        scope_evo::Algorithm::MapElites => {
+            let b = cfg.qd.as_ref().map_or(1, |q| q.batch) as u64;
+            (b, b)
+        }
+        _ => {
+            let l = cfg.optimizer.es().lambda(genes) as u64;
+            (l, l)
+        }
     }
 }
 

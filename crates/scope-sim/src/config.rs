@@ -265,6 +265,16 @@ fn positive(field: &'static str, v: f64) -> Result<(), SimError> {
 }
 
 impl SimConfig {
+    /// Whether trials of this world can differ from one another: a random push direction, a
+    /// randomised world or sensor noise. Otherwise a reset-mode trial repeats exactly.
+    pub fn is_random(&self) -> bool {
+        let random_push = self
+            .push
+            .as_ref()
+            .is_some_and(|p| matches!(p.direction, crate::PushDirection::Named(_)));
+        random_push || self.randomize.is_some() || self.sensor_noise_rad > 0.0
+    }
+
     /// Physics substeps per control step: `control_dt_s / physics_dt_s`, rounded.
     pub fn substeps(&self) -> usize {
         (self.control_dt_s / self.physics_dt_s).round().max(1.0) as usize

@@ -270,6 +270,7 @@ fn a_real_evolve_run_reads_as_finished() {
         force: false,
         stop: Default::default(),
         observer: None,
+        jobs: 1,
     };
     scope::evolve::run(&cfg, &dir, opts).unwrap();
     let t = status::scan(tmp.path()).unwrap();

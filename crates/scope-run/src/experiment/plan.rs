@@ -351,20 +351,18 @@ impl ExperimentPlan {
 
     /// Evaluations one run of arm `k` does: its budget if it has one, population + 2 per
     /// generation for the SSGA, λ per generation for an ES (λ from the genome, so the arm is
-    /// resolved for its robot).
+    /// resolved for its robot), `qd.batch` per batch for MAP-Elites.
     pub fn evaluations_per_run(&self, k: usize) -> u64 {
         let c = &self.arms[k].config;
         if let Some(e) = c.run.evaluations {
             return e;
         }
-        match c.optimizer.algorithm {
-            scope_evo::Algorithm::Ssga => c.ga.population as u64 + 2 * c.run.generations,
-            _ => {
-                let genes = crate::setup::RunSetup::resolve(c).map_or(2, |s| s.size.genes);
-                let l = c.optimizer.es().lambda(genes) as u64;
-                l * (c.run.generations + 1)
-            }
-        }
+        let genes = match c.optimizer.algorithm {
+            scope_evo::Algorithm::Ssga => 2, // the GA's batches do not depend on the genome
+            _ => crate::setup::RunSetup::resolve(c).map_or(2, |s| s.size.genes),
+        };
+        let (first, per) = crate::setup::batch_sizes(c, genes);
+        first + per * c.run.generations
     }
 
     /// Evaluations of the whole experiment.

@@ -89,6 +89,8 @@ fn run_one(
             force: false,
             stop: stop.clone(),
             observer: Some(&mut obs),
+            // The queue runs `jobs` runs at a time, one thread each.
+            jobs: 1,
         },
     );
     match result {

@@ -194,14 +194,9 @@ impl Suite {
     }
 }
 
-/// Whether trials of `sim` can differ from one another: a random push direction, a
-/// randomised world or sensor noise. Otherwise a reset-mode trial repeats exactly.
+/// Whether trials of `sim` can differ from one another ([`scope_sim::SimConfig::is_random`]).
 pub fn is_random(sim: &scope_sim::SimConfig) -> bool {
-    let random_push = sim
-        .push
-        .as_ref()
-        .is_some_and(|p| matches!(p.direction, scope_sim::PushDirection::Named(_)));
-    random_push || sim.randomize.is_some() || sim.sensor_noise_rad > 0.0
+    sim.is_random()
 }
 
 #[cfg(test)]

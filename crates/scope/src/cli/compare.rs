@@ -121,11 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.runs == 0 {
         anyhow::bail!("--runs = 0: must be at least 1");
     }
-    let jobs = match args.jobs {
-        Some(0) => anyhow::bail!("--jobs = 0: must be at least 1"),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let jobs = super::jobs(args.jobs)?;
     let spec = CompareSpec {
         methods,
         runs: args.runs,

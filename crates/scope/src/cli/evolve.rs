@@ -28,6 +28,10 @@ pub struct Args {
     /// Overwrite a run already in the folder.
     #[arg(long)]
     pub force: bool,
+    /// Threads for a gait map's batches (optimizer.algorithm = "map-elites"; default: every
+    /// core). The other optimisers evaluate in order on one thread. Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
 /// Runs `scope evolve`.
@@ -36,6 +40,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(m) = &args.method {
         cfg.run.method = Method::parse(m)?;
     }
+    let jobs = super::jobs(args.jobs)?;
     let stop = super::stop_flag()?;
     let total = cfg.run.generations;
     let every = cfg.run.checkpoint_every;
@@ -51,6 +56,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut observer = |b: &evolve::BatchInfo| {
         let base = *first_evals.get_or_insert(b.evaluations - b.batch_evaluations);
         let rate = (b.evaluations - base) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        // The run's own count: a budget in evaluations sets the generations at resolve time.
+        bar.set_length(b.generations);
         bar.set_position(b.generation);
         let msg = format!(
             "{rate:.0} evals/s  best {:.2} m  mean {:.2} m",
@@ -71,6 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             force: args.force,
             stop,
             observer: Some(&mut observer),
+            jobs,
         },
     );
     bar.finish_and_clear();

@@ -127,11 +127,7 @@ fn show(a: ShowArgs) -> anyhow::Result<()> {
 
 fn run_local(a: RunArgs) -> anyhow::Result<()> {
     let mut plan = a.plan.plan()?;
-    let jobs = match a.jobs {
-        Some(0) => anyhow::bail!("--jobs = 0: must be at least 1"),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let jobs = super::jobs(a.jobs)?;
     for name in &a.arms {
         if plan.arm(name).is_none() {
             anyhow::bail!(

@@ -240,6 +240,15 @@ pub fn parse_methods(names: &[String]) -> anyhow::Result<Vec<scope::config::Meth
     Ok(out)
 }
 
+/// The threads `--jobs` asks for: all the machine's cores when absent, an error for 0.
+pub fn jobs(arg: Option<usize>) -> anyhow::Result<usize> {
+    match arg {
+        Some(0) => anyhow::bail!("--jobs = 0: must be at least 1"),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
 /// Registers SIGINT, SIGTERM and SIGUSR1: the first sets the returned flag to the signal's
 /// number (runs checkpoint and stop at their next batch boundary); a second SIGINT or SIGTERM
 /// exits at once.

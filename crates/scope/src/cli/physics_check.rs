@@ -131,11 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         genome_tolerance: args.genome_tolerance,
         calibration: args.calibration,
         held_out_seeds: seed_range(&args.calibration_seeds)?,
-        jobs: match args.jobs {
-            Some(0) => bail!("--jobs = 0: must be at least 1"),
-            Some(j) => j,
-            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        },
+        jobs: super::jobs(args.jobs)?,
         ..CheckOptions::default()
     };
     eprintln!(

@@ -84,7 +84,7 @@ pub fn bootstrap_median_ratio_ci(
     seed: u64,
 ) -> Result<BootstrapCi, StatsError> {
     for (what, v) in [("first sample", a), ("second sample", b)] {
-        if let Some(x) = v.iter().find(|x| !(**x > 0.0)) {
+        if let Some(x) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
             return Err(StatsError::OutOfRange {
                 what,
                 value: x.to_string(),

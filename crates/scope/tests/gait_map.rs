@@ -1,0 +1,192 @@
+//! Gait maps: `optimizer.algorithm = "map-elites"` with a `[qd]` table through `scope evolve`'s
+//! executor — the archive against the run's own evaluations, threads, resume, and bad input.
+
+use std::fs;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use scope::config::{Config, QdConfig, TrialMode};
+use scope::evolve::{self, EvolveError, Outcome, RunOptions};
+
+/// A tiny gait map: batches of 6 (6 random genomes first), 4 batches after the first, 1-cycle
+/// trials in reset mode, 2 bins per leg (2⁶ = 64 cells on the Mantis).
+fn tiny_map() -> Config {
+    let mut c = Config::default();
+    c.run.seed = 11;
+    c.run.generations = 4;
+    c.run.checkpoint_every = 2;
+    c.optimizer.algorithm = scope::config::Algorithm::MapElites;
+    c.qd = Some(QdConfig {
+        bins: 2,
+        batch: 6,
+        initial: 6,
+        iso_sigma: 0.2,
+        ..QdConfig::default()
+    });
+    c.sim.mode = TrialMode::Reset;
+    c.sim.trial_steps = 2 * (c.sim.read_steps + c.sim.track_steps);
+    c
+}
+
+fn run(cfg: &Config, dir: &Path, jobs: usize) {
+    let out = evolve::run(
+        cfg,
+        dir,
+        RunOptions {
+            jobs,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(matches!(out, Outcome::Finished(_)), "{out:?}");
+}
+
+#[derive(serde::Deserialize)]
+struct Elite {
+    cell: usize,
+    fitness: f64,
+    descriptor: Vec<f64>,
+    genome: Vec<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct Archive {
+    bins: Vec<usize>,
+    legs: Vec<String>,
+    elites: Vec<Elite>,
+}
+
+#[test]
+fn the_archive_holds_the_best_evaluation_of_each_cell_and_qd_csv_counts_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("map");
+    let cfg = tiny_map();
+    run(&cfg, &dir, 2);
+    let a: Archive = serde_json::from_slice(&fs::read(dir.join("archive.json")).unwrap()).unwrap();
+    assert_eq!(a.bins, vec![2; 6]);
+    assert_eq!(a.legs.len(), 6);
+    assert!(!a.elites.is_empty());
+    // Each elite's descriptor is a duty factor per leg in [0, 1], and its cell is the grid's
+    // row-major index of those values (2 bins: below or above 0.5).
+    for e in &a.elites {
+        assert_eq!(e.descriptor.len(), 6);
+        assert!(e.descriptor.iter().all(|d| (0.0..=1.0).contains(d)));
+        let cell = e
+            .descriptor
+            .iter()
+            .fold(0, |acc, d| acc * 2 + usize::from(*d >= 0.5));
+        assert_eq!(e.cell, cell, "{:?}", e.descriptor);
+        assert!(e.genome.iter().all(|g| (-1.0..=1.0).contains(g)));
+    }
+    // The best elite is the run's best evaluation (an elite is only ever replaced by a better
+    // one), and the number of elites never exceeds the evaluations.
+    let summary: evolve::RunSummary =
+        serde_json::from_slice(&fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let max = a.elites.iter().map(|e| e.fitness).fold(f64::MIN, f64::max);
+    assert_eq!(max, summary.best_so_far);
+    assert_eq!(summary.evaluations, 6 * 5);
+    let rows = fs::read_to_string(dir.join("qd.csv")).unwrap();
+    let lines: Vec<&str> = rows.lines().collect();
+    assert!(lines[0].starts_with("batch,evaluations,elites,coverage,qd_score"));
+    assert_eq!(lines.len(), 1 + 5);
+    let last: Vec<&str> = lines[5].split(',').collect();
+    assert_eq!(last[1], "30");
+    assert_eq!(last[2].parse::<usize>().unwrap(), a.elites.len());
+    let qd: f64 = last[4].parse().unwrap();
+    let sum: f64 = a.elites.iter().map(|e| e.fitness).sum();
+    assert!((qd - sum).abs() < 1e-9 * sum.max(1.0), "{qd} vs {sum}");
+    // Elites per batch never decrease.
+    let filled: Vec<usize> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert!(filled.windows(2).all(|w| w[0] <= w[1]), "{filled:?}");
+}
+
+#[test]
+fn threads_do_not_change_the_map_and_a_resumed_map_equals_an_uninterrupted_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_map();
+    let (one, two, resumed) = (
+        tmp.path().join("one"),
+        tmp.path().join("two"),
+        tmp.path().join("resumed"),
+    );
+    run(&cfg, &one, 1);
+    run(&cfg, &two, 2);
+    let stop = Arc::new(AtomicUsize::new(0));
+    let s2 = stop.clone();
+    let mut obs = move |b: &evolve::BatchInfo| {
+        if b.generation == 1 {
+            s2.store(2, Ordering::SeqCst);
+        }
+    };
+    let err = evolve::run(
+        &cfg,
+        &resumed,
+        RunOptions {
+            stop,
+            observer: Some(&mut obs),
+            jobs: 2,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, EvolveError::Interrupted(_)), "{err}");
+    evolve::run(
+        &cfg,
+        &resumed,
+        RunOptions {
+            resume: true,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    for f in ["archive.json", "qd.csv", "evaluations.csv", "best.json"] {
+        let want = fs::read(one.join(f)).unwrap();
+        assert_eq!(want, fs::read(two.join(f)).unwrap(), "{f}: jobs 1 vs 2");
+        assert_eq!(want, fs::read(resumed.join(f)).unwrap(), "{f}: resumed");
+    }
+}
+
+/// A change to a good config.
+type Edit = Box<dyn Fn(&mut Config)>;
+
+#[test]
+fn bad_map_configs_are_one_line_errors_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: Vec<(&str, Edit)> = vec![
+        ("optimizer.algorithm", Box::new(|c| c.qd = None)),
+        (
+            "qd = a [qd] table",
+            Box::new(|c| c.optimizer.algorithm = scope::config::Algorithm::Ssga),
+        ),
+        ("sim.mode", Box::new(|c| c.sim.mode = TrialMode::Continuous)),
+        ("sim =", Box::new(|c| c.sim.sensor_noise_rad = 0.05)),
+        ("qd.bins = 0", Box::new(|c| c.qd.as_mut().unwrap().bins = 0)),
+        // 20⁶ = 6.4·10⁷ cells: over the 10⁷ guard.
+        (
+            "qd.bins = 20",
+            Box::new(|c| c.qd.as_mut().unwrap().bins = 20),
+        ),
+        (
+            "qd.bounds",
+            Box::new(|c| c.qd.as_mut().unwrap().bounds = [1.0, -1.0]),
+        ),
+    ];
+    for (i, (field, edit)) in cases.iter().enumerate() {
+        let mut cfg = tiny_map();
+        edit(&mut cfg);
+        let dir = tmp.path().join(format!("bad-{i}"));
+        let err = evolve::run(&cfg, &dir, RunOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field), "{field}: {err}");
+        assert!(!err.contains('\n'), "{err}");
+        assert!(
+            !dir.join("evaluations.csv").exists(),
+            "{field}: wrote a run"
+        );
+    }
+}
