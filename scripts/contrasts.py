@@ -31,6 +31,34 @@ def fmt(p):
     return f"{p:.4f}" if p >= 1e-3 else f"{p:.1e}"
 
 
+def mann_whitney(tmp, label, a_values, b_values, alternative):
+    """`scope stats mann-whitney` of two samples (written to files named after `label` in the
+    directory `tmp`), as the dict it prints."""
+    files = []
+    for side, vals in (("a", a_values), ("b", b_values)):
+        path = os.path.join(tmp, f"{label}-{side}.txt")
+        with open(path, "w") as f:
+            f.write("\n".join(repr(v) for v in vals) + "\n")
+        files.append(path)
+    out = subprocess.run(
+        [SCOPE, "stats", "mann-whitney", *files, "--alternative", alternative],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    return json.loads(out)
+
+
+def holm(rows):
+    """Adds `p_holm` and `reject` to every row (`scope stats holm` across all of them: one
+    family) and returns the level used."""
+    out = json.loads(subprocess.run(
+        [SCOPE, "stats", "holm", *[str(r["p"]) for r in rows]],
+        check=True, capture_output=True, text=True,
+    ).stdout)
+    for r, ph, rej in zip(rows, out["p_holm"], out["reject"]):
+        r["p_holm"], r["reject"] = ph, rej
+    return out["alpha"]
+
+
 def main(argv):
     md = "--md" in argv
     argv = [a for a in argv if a != "--md"]
@@ -61,24 +89,9 @@ def main(argv):
             for arm in (a, b):
                 if arm not in values[measure]:
                     sys.exit(f"contrast {spec!r}: arm {arm!r} not in {', '.join(files)} (arms: {', '.join(values[measure])})")
-            txt = []
-            for arm in (a, b):
-                path = os.path.join(tmp, f"{arm}-{measure}.txt")
-                with open(path, "w") as f:
-                    f.write("\n".join(repr(v) for v in values[measure][arm]) + "\n")
-                txt.append(path)
-            out = subprocess.run(
-                [SCOPE, "stats", "mann-whitney", *txt, "--alternative", alt],
-                check=True, capture_output=True, text=True,
-            ).stdout
-            r = json.loads(out)
+            r = mann_whitney(tmp, f"{a}-{b}-{measure}", values[measure][a], values[measure][b], alt)
             rows.append({"a": a, "alternative": alt, "b": b, "measure": measure, **r})
-    ps = [str(r["p"]) for r in rows]
-    holm = json.loads(
-        subprocess.run([SCOPE, "stats", "holm", *ps], check=True, capture_output=True, text=True).stdout
-    )
-    for r, ph, rej in zip(rows, holm["p_holm"], holm["reject"]):
-        r["p_holm"], r["reject"] = ph, rej
+    alpha = holm(rows)
     if md:
         print("| contrast | measure | n | medians (m) | U | p | Holm p | Cliff's δ | A12 | ratio of medians [95% CI] |")
         print("|---|---|---|---|---|---|---|---|---|---|")
@@ -91,7 +104,7 @@ def main(argv):
                 f"| {fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} | {ratio} |"
             )
     else:
-        print(json.dumps({"contrasts": rows, "alpha": holm["alpha"]}, indent=1))
+        print(json.dumps({"contrasts": rows, "alpha": alpha}, indent=1))
 
 
 if __name__ == "__main__":

@@ -26,18 +26,11 @@ import argparse
 import csv
 import fnmatch
 import json
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 
-SCOPE = os.environ.get("SCOPE_BIN", "target/release/scope")
-
-
-def fmt(p):
-    """p to four decimals, or in scientific notation below 1e-3."""
-    return f"{p:.4f}" if p >= 1e-3 else f"{p:.1e}"
+from contrasts import fmt, holm, mann_whitney
 
 
 def load(path, reference):
@@ -119,25 +112,13 @@ def main():
             except ValueError:
                 sys.exit(f"--contrast {spec!r}: expected A:ALT:B")
             for agg, per_arm in values.items():
-                files = []
                 for arm in (a, b):
                     if arm not in per_arm:
                         sys.exit(f"--contrast {spec!r}: arm {arm!r} not in the tables (arms: {', '.join(per_arm)})")
-                    path = os.path.join(tmp, f"{agg}-{arm}.txt")
-                    with open(path, "w") as f:
-                        f.write("\n".join(repr(v) for _, v in sorted(per_arm[arm].items())) + "\n")
-                    files.append(path)
-                out = subprocess.run(
-                    [SCOPE, "stats", "mann-whitney", *files, "--alternative", alt],
-                    check=True, capture_output=True, text=True,
-                ).stdout
-                rows.append({"a": a, "alternative": alt, "b": b, "aggregate": agg, **json.loads(out)})
-    holm = json.loads(subprocess.run(
-        [SCOPE, "stats", "holm", *[str(r["p"]) for r in rows]],
-        check=True, capture_output=True, text=True,
-    ).stdout)
-    for r, ph, rej in zip(rows, holm["p_holm"], holm["reject"]):
-        r["p_holm"], r["reject"] = ph, rej
+                sample = [[v for _, v in sorted(per_arm[arm].items())] for arm in (a, b)]
+                r = mann_whitney(tmp, f"{agg}-{a}-{b}", *sample, alt)
+                rows.append({"a": a, "alternative": alt, "b": b, "aggregate": agg, **r})
+    alpha = holm(rows)
     result = {
         "measure": args.measure,
         "reference": args.reference,
@@ -146,7 +127,7 @@ def main():
         "values": {agg: {arm: [v for _, v in sorted(runs.items())] for arm, runs in per_arm.items()}
                    for agg, per_arm in values.items()},
         "contrasts": rows,
-        "alpha": holm["alpha"],
+        "alpha": alpha,
     }
     if args.out:
         with open(args.out, "w") as f:

@@ -358,7 +358,8 @@ impl ExperimentPlan {
             return e;
         }
         let genes = match c.optimizer.algorithm {
-            scope_evo::Algorithm::Ssga => 2, // the GA's batches do not depend on the genome
+            // The GA's and MAP-Elites' batches do not depend on the genome.
+            scope_evo::Algorithm::Ssga | scope_evo::Algorithm::MapElites => 2,
             _ => crate::setup::RunSetup::resolve(c).map_or(2, |s| s.size.genes),
         };
         let (first, per) = crate::setup::batch_sizes(c, genes);
