@@ -8,6 +8,7 @@
 //! | `sep-cmaes` | [`SepCmaes`] | [`EsConfig`] | O(n) | thousands of genes (the 5400-gene raw genome) |
 //! | `snes` | [`Snes`] | [`EsConfig`] | O(n) | thousands of genes |
 //! | quality diversity (`map-elites`: `scope optimize`, or a run with a `[qd]` table) | [`MapElites`] | [`MapElitesConfig`] | O(n) + an archive insertion | a map of diverse elites (quality diversity); needs a behaviour descriptor per evaluation |
+//! | recovery after damage (`scope adapt`) | [`Ite`] | [`IteConfig`] | O(t²·N) per trial over N elites | Intelligent Trial and Error over a finished map (a Gaussian process, Matérn 5/2, UCB) |
 //!
 //! Every optimiser implements [`Optimizer`]: it proposes genomes ([`Optimizer::ask`]), the
 //! caller evaluates them and reports the fitnesses ([`Optimizer::tell`]; **higher is better**
@@ -86,6 +87,7 @@ mod config;
 mod error;
 mod es;
 mod ga;
+mod ite;
 mod map_elites;
 pub mod ops;
 mod optimizer;
@@ -99,6 +101,7 @@ pub use config::{GaConfig, MAX_POPULATION, MIN_TOURNAMENT, Replacement};
 pub use error::EvoError;
 pub use es::{EsConfig, MAX_ES_GENOME_LEN, default_popsize};
 pub use ga::{Batch, Breeding, Individual, SteadyStateGa, Told};
+pub use ite::{Ite, IteConfig, IteStop, Posterior, matern52};
 pub use map_elites::{
     Elite, Emitter, GridArchive, Insert, MAX_CELLS, MapElites, MapElitesConfig, QdStats,
     planar_arm, planar_arm_batch,

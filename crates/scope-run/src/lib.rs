@@ -22,6 +22,7 @@
 //! - [`experiment`]: plans of arms × runs, their folder and queue; [`compare`]: its two-arm case.
 //! - [`robustness`]: evolved genomes × a suite of conditions (`scope evaluate`), resumable.
 
+pub mod adapt;
 pub mod alternative;
 pub mod compare;
 pub mod config;

@@ -13,6 +13,7 @@
 pub mod dct_view;
 pub mod export;
 pub mod import_authors;
+pub mod map_table;
 pub mod matrix;
 pub mod physics_check;
 pub mod plots;
@@ -27,7 +28,7 @@ pub mod template;
 // The run engine lives in `scope-run`; its modules are re-exported so that `scope::config`,
 // `scope::evolve` and the rest keep their paths.
 pub use scope_run::{
-    EXIT_CHECKPOINTED, Eval, Evaluator, Interrupted, RunSetup, compare, config, error, eval,
+    EXIT_CHECKPOINTED, Eval, Evaluator, Interrupted, RunSetup, adapt, compare, config, error, eval,
     evolve, experiment, inputs, io, par_evaluate, policy, pool, robustness, run_folder, run_lock,
     setup,
 };

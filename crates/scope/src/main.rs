@@ -55,6 +55,8 @@ enum Command {
     Evaluate(cli::evaluate::Args),
     /// Minimise a standard test function (sphere, ellipsoid, …) with an optimiser; JSON out.
     Optimize(cli::optimize::Args),
+    /// Recover from damage by Intelligent Trial and Error over a gait map (MAP-Elites run).
+    Adapt(cli::adapt::Args),
 }
 
 fn main() {
@@ -77,6 +79,7 @@ fn main() {
         Command::Import(c) => cli::import::run(c),
         Command::Optimize(a) => cli::optimize::run(a),
         Command::Evaluate(a) => cli::evaluate::run(a),
+        Command::Adapt(a) => cli::adapt::run(a),
     };
     if let Err(err) = result {
         // One line: the whole context chain, each cause once.

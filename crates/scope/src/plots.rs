@@ -132,7 +132,7 @@ pub fn curves_svg_with(
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, PLOT_SIZE).into_drawing_area();
-        draw_curves(&root, title, x_label, series, reference)?;
+        draw_curves(&root, title, (x_label, Y_LABEL), series, reference)?;
         root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
     }
     Ok(svg)
@@ -156,8 +156,35 @@ pub fn write_curves_png_with(
     series: &[CurveSeries],
     reference: &[ReferenceCurve],
 ) -> Result<(), PlotError> {
+    write_curves_png_axes(path, title, (x_label, Y_LABEL), series, reference)
+}
+
+/// The curve plot with both axes labelled (`(x, y)`), as an SVG document.
+pub fn curves_svg_axes(
+    title: &str,
+    axes: (&str, &str),
+    series: &[CurveSeries],
+    reference: &[ReferenceCurve],
+) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, PLOT_SIZE).into_drawing_area();
+        draw_curves(&root, title, axes, series, reference)?;
+        root.present().map_err(|e| PlotError::Draw(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
+/// The curve plot with both axes labelled (`(x, y)`), as a PNG at `path`, atomically.
+pub fn write_curves_png_axes(
+    path: &Path,
+    title: &str,
+    axes: (&str, &str),
+    series: &[CurveSeries],
+    reference: &[ReferenceCurve],
+) -> Result<(), PlotError> {
     write_png_atomic(path, PLOT_SIZE, |root| {
-        draw_curves(root, title, x_label, series, reference)
+        draw_curves(root, title, axes, series, reference)
     })
 }
 
@@ -195,7 +222,7 @@ pub fn write_png_atomic(
 fn draw_curves<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    x_label: &str,
+    (x_label, y_label): (&str, &str),
     series: &[CurveSeries],
     reference: &[ReferenceCurve],
 ) -> Result<(), PlotError> {
@@ -229,7 +256,7 @@ fn draw_curves<DB: DrawingBackend>(
     if !y_max.is_finite() {
         return Err(PlotError::Empty("no finite values".into()));
     }
-    let pad = ((y_max - y_min) * 0.05).max(0.1);
+    let pad = ((y_max - y_min) * 0.05).max(if y_max <= 2.0 { 0.01 } else { 0.1 });
     let (y_lo, y_hi) = (if y_min < 0.0 { y_min - pad } else { 0.0 }, y_max + pad);
 
     root.fill(&WHITE).map_err(err)?;
@@ -244,9 +271,15 @@ fn draw_curves<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc(x_label)
-        .y_desc(Y_LABEL)
+        .y_desc(y_label)
         .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| format!("{y:.1}"))
+        .y_label_formatter(&|y| {
+            if y_hi <= 2.0 {
+                format!("{y:.2}")
+            } else {
+                format!("{y:.1}")
+            }
+        })
         .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
@@ -524,6 +557,151 @@ pub fn write_heatmap_png(
     })
 }
 
+/// A gait map laid out flat: `values[y · width + x]` (None: an empty cell), with a darker line
+/// every `block.0` columns and `block.1` rows (the outer dimensions of a nested layout).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapImage {
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// Row-major values.
+    pub values: Vec<Option<f64>>,
+    /// Cells per outer block (columns, rows).
+    pub block: (usize, usize),
+    /// What the x axis nests (e.g. "RP ▸ RA ▸ LM").
+    pub x_label: String,
+    /// What the y axis nests.
+    pub y_label: String,
+}
+
+/// The colour of `t` in [0, 1] on a viridis-like scale (dark purple → teal → yellow).
+pub fn map_colour(t: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let f = t * (STOPS.len() - 1) as f64;
+    let i = (f.floor() as usize).min(STOPS.len() - 2);
+    let u = f - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(
+        (a.0 + (b.0 - a.0) * u).round() as u8,
+        (a.1 + (b.1 - a.1) * u).round() as u8,
+        (a.2 + (b.2 - a.2) * u).round() as u8,
+    )
+}
+
+/// A gait map as a PNG at `path`, atomically: one square per cell coloured by its value
+/// between the map's minimum and maximum ([`map_colour`]), empty cells white, with a colour
+/// bar.
+pub fn write_map_png(path: &Path, title: &str, map: &MapImage) -> Result<(), PlotError> {
+    if map.width == 0 || map.height == 0 || map.values.len() != map.width * map.height {
+        return Err(PlotError::Empty("no cells for the map".into()));
+    }
+    let filled: Vec<f64> = map
+        .values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if filled.is_empty() {
+        return Err(PlotError::Empty("the map has no elite".into()));
+    }
+    let lo = filled.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = filled.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Cells of at least 4 px, the whole map about 750 px wide.
+    let px = ((750 / map.width.max(map.height)) as u32).clamp(4, 60);
+    let (left, top) = (60u32, 56u32);
+    let (w, h) = (px * map.width as u32, px * map.height as u32);
+    let size = (left + w + 130, top + h + 50);
+    write_png_atomic(path, size, |root| {
+        let err = |e: DrawingAreaErrorKind<_>| PlotError::Draw(e.to_string());
+        root.fill(&WHITE).map_err(err)?;
+        root.draw(&Text::new(title, (10, 10), ("sans-serif", 18)))
+            .map_err(err)?;
+        let (l, t) = (left as i32, top as i32);
+        root.draw(&Rectangle::new(
+            [(l - 1, t - 1), (l + w as i32, t + h as i32)],
+            RGBColor(200, 200, 200).filled(),
+        ))
+        .map_err(err)?;
+        for y in 0..map.height {
+            for x in 0..map.width {
+                let v = map.values[y * map.width + x];
+                let c = match v {
+                    Some(v) if v.is_finite() => {
+                        map_colour(if hi > lo { (v - lo) / (hi - lo) } else { 1.0 })
+                    }
+                    _ => WHITE,
+                };
+                let (x0, y0) = (l + (x as u32 * px) as i32, t + (y as u32 * px) as i32);
+                root.draw(&Rectangle::new(
+                    [(x0, y0), (x0 + px as i32 - 1, y0 + px as i32 - 1)],
+                    c.filled(),
+                ))
+                .map_err(err)?;
+            }
+        }
+        let dark = RGBColor(90, 90, 90);
+        if map.block.0 > 0 && map.block.0 < map.width {
+            for x in (0..=map.width).step_by(map.block.0) {
+                let xx = l + (x as u32 * px) as i32 - 1;
+                root.draw(&PathElement::new(vec![(xx, t), (xx, t + h as i32)], dark))
+                    .map_err(err)?;
+            }
+        }
+        if map.block.1 > 0 && map.block.1 < map.height {
+            for y in (0..=map.height).step_by(map.block.1) {
+                let yy = t + (y as u32 * px) as i32 - 1;
+                root.draw(&PathElement::new(vec![(l, yy), (l + w as i32, yy)], dark))
+                    .map_err(err)?;
+            }
+        }
+        root.draw(&Text::new(
+            map.x_label.as_str(),
+            (l, t + h as i32 + 12),
+            ("sans-serif", 14),
+        ))
+        .map_err(err)?;
+        let style = ("sans-serif", 14)
+            .into_font()
+            .transform(FontTransform::Rotate270)
+            .color(&BLACK);
+        root.draw(&Text::new(
+            map.y_label.as_str(),
+            (l - 40, t + h as i32),
+            style,
+        ))
+        .map_err(err)?;
+        // The colour bar: hi at the top, lo at the bottom.
+        let (bx, bh) = (l + w as i32 + 24, h.max(100) as i32);
+        for k in 0..bh {
+            let c = map_colour(1.0 - k as f64 / (bh - 1).max(1) as f64);
+            root.draw(&PathElement::new(vec![(bx, t + k), (bx + 18, t + k)], c))
+                .map_err(err)?;
+        }
+        for (v, y) in [(hi, t), (lo, t + bh - 12)] {
+            root.draw(&Text::new(
+                format!("{v:.2} m"),
+                (bx + 24, y),
+                ("sans-serif", 13),
+            ))
+            .map_err(err)?;
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -595,6 +773,46 @@ mod tests {
     fn empty_input_is_an_error_not_a_panic() {
         assert!(matches!(
             curves_svg("t", &[], &[]),
+            Err(PlotError::Empty(_))
+        ));
+    }
+
+    #[test]
+    fn the_map_scale_runs_from_purple_to_yellow_and_a_map_draws() {
+        assert_eq!(map_colour(0.0), RGBColor(68, 1, 84));
+        assert_eq!(map_colour(1.0), RGBColor(253, 231, 37));
+        assert_eq!(map_colour(0.5), RGBColor(33, 145, 140));
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("map.png");
+        let map = MapImage {
+            width: 4,
+            height: 2,
+            values: vec![
+                Some(1.0),
+                None,
+                Some(2.0),
+                None,
+                None,
+                Some(0.5),
+                None,
+                None,
+            ],
+            block: (2, 1),
+            x_label: "a ▸ b".into(),
+            y_label: "c".into(),
+        };
+        match write_map_png(&p, "t", &map) {
+            Ok(()) => assert!(std::fs::metadata(&p).unwrap().len() > 100),
+            // A machine without a system font cannot draw the text; nothing else may fail.
+            Err(PlotError::Draw(e)) => eprintln!("no font: {e}"),
+            Err(e) => panic!("{e}"),
+        }
+        let empty = MapImage {
+            values: vec![None; 8],
+            ..map
+        };
+        assert!(matches!(
+            write_map_png(&p, "t", &empty),
             Err(PlotError::Empty(_))
         ));
     }

@@ -190,3 +190,141 @@ fn bad_map_configs_are_one_line_errors_naming_the_field() {
         );
     }
 }
+
+#[test]
+fn every_elite_replays_to_its_map_fitness_and_cells_are_named_by_index_or_bins() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("map");
+    run(&tiny_map(), &dir, 2);
+    let map = scope::adapt::GaitMap::read(&dir).unwrap();
+    // A reset-mode trial is a function of (config, genome): the map's number is reproducible.
+    let setup = scope::RunSetup::resolve(&map.best.config).unwrap();
+    for e in &map.archive.elites {
+        let g = map.genome_of(e);
+        let mut ev = scope::Evaluator::from_parts(
+            setup.simulator().unwrap(),
+            g.policy_for(&setup.robot).unwrap(),
+        );
+        let got = ev.evaluate_batch(std::slice::from_ref(&g.genome)).unwrap()[0].fitness;
+        assert_eq!(got, e.fitness, "cell {}", e.cell);
+    }
+    let e = &map.archive.elites[0];
+    let bins: Vec<String> = scope::map_table::cell_bins(e.cell, &map.archive.bins)
+        .iter()
+        .map(usize::to_string)
+        .collect();
+    assert_eq!(map.cell_index(&bins.join(",")).unwrap(), e.cell);
+    assert_eq!(map.cell_index(&e.cell.to_string()).unwrap(), e.cell);
+    for bad in ["64", "0,0", "0,0,0,0,0,2", "x"] {
+        let err = map.cell_index(bad).unwrap_err();
+        assert!(
+            err.starts_with(&format!("--cell {bad}:")) && !err.contains('\n'),
+            "{err}"
+        );
+    }
+}
+
+fn adapt_once(map: &scope::adapt::GaitMap, out: &Path, jobs: usize) -> scope::adapt::AdaptReport {
+    let opts = scope::adapt::AdaptOptions {
+        damage: vec![scope::adapt::parse_damage("RM=missing").unwrap()],
+        ite: scope_evo::IteConfig {
+            max_trials: 5,
+            ..scope_evo::IteConfig::default()
+        },
+        seed: 4,
+        scratch_factor: 2,
+        jobs,
+    };
+    scope::adapt::adapt(map, &opts, out, &mut |_| {}).unwrap()
+}
+
+#[test]
+fn adaptation_starts_at_the_maps_best_is_deterministic_and_runs_its_baselines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("map");
+    run(&tiny_map(), &dir, 2);
+    let map = scope::adapt::GaitMap::read(&dir).unwrap();
+    let a = adapt_once(&map, &tmp.path().join("s1"), 1);
+    // The prior is the map: the first trial is its best elite, which is baseline (a) too.
+    assert_eq!(a.trials[0].cell, map.best_elite().cell);
+    assert_eq!(a.trials[0].predicted, map.best_elite().fitness);
+    assert_eq!(a.map_best.best_distance, a.trials[0].distance);
+    assert!(a.trials.len() <= 5);
+    let cells: std::collections::BTreeSet<usize> = a.trials.iter().map(|t| t.cell).collect();
+    assert_eq!(cells.len(), a.trials.len(), "a cell tried twice");
+    let best = a.trials.iter().map(|t| t.distance).fold(f64::MIN, f64::max);
+    assert_eq!(
+        (a.best_distance, a.trials[a.trials_to_best - 1].distance),
+        (best, best)
+    );
+    if a.stop == scope_evo::IteStop::MaxTrials {
+        assert_eq!(a.trials.len(), 5);
+    }
+    // (b): as many distinct elites as the search tried; (c): 2 × 5 evaluations.
+    assert_eq!(a.random.cells.len(), a.trials.len());
+    let rc: std::collections::BTreeSet<usize> = a.random.cells.iter().copied().collect();
+    assert_eq!(rc.len(), a.random.cells.len());
+    let c = a.scratch.as_ref().unwrap();
+    assert!(c.trials >= 10, "{}", c.trials);
+    // Threads do not change anything but the scratch folder's name.
+    let b = adapt_once(&map, &tmp.path().join("s2"), 2);
+    assert_eq!(a.trials, b.trials);
+    assert_eq!(a.random, b.random);
+    assert_eq!(c.best_distance, b.scratch.unwrap().best_distance);
+    // A leg the robot does not have is a one-line error.
+    let opts = scope::adapt::AdaptOptions {
+        damage: vec![scope::adapt::parse_damage("XX=missing").unwrap()],
+        ite: scope_evo::IteConfig::default(),
+        seed: 0,
+        scratch_factor: 0,
+        jobs: 1,
+    };
+    let err = scope::adapt::adapt(&map, &opts, &tmp.path().join("s3"), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("XX") && !err.contains('\n'), "{err}");
+}
+
+#[test]
+fn the_report_of_a_map_tree_has_a_qd_section_from_the_runs_qd_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let tree = tmp.path().join("tree");
+    let mut cfg = tiny_map();
+    for (arm, method) in [("scope-map", "scope"), ("open-loop-map", "open-loop")] {
+        cfg.run.method = scope::config::Method::parse(method).unwrap();
+        for i in 0..2 {
+            cfg.run.seed = 20 + i;
+            run(&cfg, &tree.join(arm).join(format!("run-{i}")), 2);
+        }
+    }
+    let opts = scope::report::ReportOptions {
+        control: Some("scope-map".into()),
+        bootstrap: 200,
+        ..scope::report::ReportOptions::default()
+    };
+    let (rep, _) = scope::report::write_report(&tree, &opts).unwrap();
+    let qd = rep.qd.expect("a qd section");
+    assert_eq!(qd.arms.len(), 2);
+    for a in &qd.arms {
+        for (k, i) in a.run_indices.iter().enumerate() {
+            let text =
+                fs::read_to_string(tree.join(&a.name).join(format!("run-{i}/qd.csv"))).unwrap();
+            let last: Vec<f64> = text
+                .lines()
+                .last()
+                .unwrap()
+                .split(',')
+                .map(|v| v.parse().unwrap())
+                .collect();
+            assert_eq!(a.final_values[0][k], last[4], "qd_score");
+            assert_eq!(a.final_values[1][k], last[3], "coverage");
+            assert_eq!(a.final_values[2][k], last[6], "max_fitness");
+        }
+    }
+    // One test per measure for the one non-control arm.
+    assert_eq!(qd.tests.len(), 3);
+    let md = fs::read_to_string(tree.join("report.md")).unwrap();
+    assert!(md.contains("## Gait maps (MAP-Elites)"), "{md}");
+    let stats = fs::read_to_string(tree.join("stats.json")).unwrap();
+    assert!(stats.contains("\"qd\""));
+}

@@ -85,6 +85,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match result {
         Ok(outcome) => {
             let s = outcome.summary();
+            if matches!(outcome, Outcome::Finished(_))
+                && let Some(p) =
+                    scope::map_table::convert_run(&args.out).context("archive.parquet")?
+            {
+                eprintln!("wrote {}", p.display());
+            }
             let what = match outcome {
                 Outcome::Finished(_) => "finished",
                 Outcome::AlreadyFinished(_) => "already finished",

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
+
 use scope::experiment::{self, ExperimentPlan, Overrides};
 
 use super::compare::Bars;
@@ -161,6 +163,10 @@ fn run_local(a: RunArgs) -> anyhow::Result<()> {
     let outcome = experiment::run_all(&plan, &a.out, jobs, stop.clone(), &bars);
     bars.bar.finish_and_clear();
     super::queue_result("experiment", &outcome, runs, started, &stop, &a.out)?;
+    // Gait maps' elites as tables (archive.parquet beside each archive.json).
+    for p in scope::map_table::convert_tree(&a.out).context("archive.parquet")? {
+        eprintln!("wrote {}", p.display());
+    }
     if !a.no_report {
         let opts = scope::report::ReportOptions {
             control: plan.control.clone(),

@@ -1,5 +1,6 @@
 //! One module per subcommand. Each exposes `Args` (clap) and `run(args) -> anyhow::Result<()>`.
 
+pub mod adapt;
 pub mod compare;
 pub mod config;
 pub mod dct;

@@ -13,11 +13,18 @@ use super::ConfigArgs;
 
 /// Arguments of `scope replay`.
 #[derive(clap::Args)]
-#[command(group = clap::ArgGroup::new("source").required(true).args(["genome", "gait", "params", "trace"]))]
+#[command(group = clap::ArgGroup::new("source").required(true).args(["genome", "archive", "gait", "params", "trace"]))]
 pub struct Args {
     /// Replay the genome of a `best.json` (written by `scope evolve`) with its run's config.
     #[arg(long)]
     pub genome: Option<PathBuf>,
+    /// Replay an elite of a gait map: the folder of a MAP-Elites run, with --cell.
+    #[arg(long, value_name = "RUN_DIR", requires = "cell")]
+    pub archive: Option<PathBuf>,
+    /// The gait map's cell: its index, or one bin per leg (`0,1,4,2,3,0`, legs in the map's
+    /// order).
+    #[arg(long, requires = "archive")]
+    pub cell: Option<String>,
     /// Replay an open-loop gait: `stand` or one of the robot's reference gaits (as `scope
     /// simulate --gait`; the Mantis: `tripod`).
     #[arg(long, value_name = "NAME")]
@@ -129,20 +136,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (rows, robot, meta)
     } else {
         let trials = trials_arg.unwrap_or(1);
-        let (rec, title, source, world) = if let Some(path) = &args.genome {
-            let best =
-                BestGenome::read(path).with_context(|| format!("--genome {}", path.display()))?;
-            let mut policy = best
-                .policy()
-                .with_context(|| format!("--genome {}", path.display()))?;
+        let (rec, title, source, world) = if let Some((best, what)) = genome_source(&args)? {
+            let mut policy = best.policy().with_context(|| what.clone())?;
             let rec = replay::record(&best.config.sim, &mut policy, trials)?;
             let source = format!(
-                "{}: method {}, seed {}, generation {}, fitness during the run {:.3} m; replayed on a fresh robot",
-                path.display(),
-                best.method,
-                best.config.run.seed,
-                best.generation,
-                best.fitness
+                "{what}: method {}, seed {}, generation {}, fitness during the run {:.3} m; replayed on a fresh robot",
+                best.method, best.config.run.seed, best.generation, best.fitness
             );
             (
                 rec,
@@ -223,6 +222,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         distances.join(", ")
     );
     Ok(())
+}
+
+/// The genome of `--genome FILE` or of `--archive RUN_DIR --cell C`, and how to name it.
+fn genome_source(args: &Args) -> anyhow::Result<Option<(BestGenome, String)>> {
+    if let Some(path) = &args.genome {
+        let best =
+            BestGenome::read(path).with_context(|| format!("--genome {}", path.display()))?;
+        return Ok(Some((best, path.display().to_string())));
+    }
+    let (Some(dir), Some(spec)) = (&args.archive, &args.cell) else {
+        return Ok(None);
+    };
+    let map =
+        scope::adapt::GaitMap::read(dir).with_context(|| format!("--archive {}", dir.display()))?;
+    let cell = map.cell_index(spec).map_err(anyhow::Error::msg)?;
+    let elite = map.elite(cell).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--cell {spec}: cell {cell} of {} is empty ({} of {} cells are filled)",
+            dir.display(),
+            map.archive.elites.len(),
+            map.cells()
+        )
+    })?;
+    let what = format!(
+        "{} cell {cell} (duty factors {})",
+        dir.display(),
+        elite
+            .descriptor
+            .iter()
+            .map(|d| format!("{d:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(Some((map.genome_of(elite), what)))
 }
 
 /// Drops every row after the first `n` trials of the trace (trials counted as runs of equal

@@ -25,6 +25,7 @@
 mod load;
 mod markdown;
 pub mod multi;
+pub mod qd;
 
 use std::path::Path;
 
@@ -302,6 +303,9 @@ pub struct Report {
     pub control: Option<String>,
     /// Each arm against the control, p-values Holm-adjusted across the arms.
     pub vs_control: Vec<multi::ArmVsControl>,
+    /// Gait maps (MAP-Elites arms), if the tree has any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qd: Option<qd::QdReport>,
 }
 
 /// The pairs compared: `(m, "raw")` for every other method `m` if `raw` exists, else the first
@@ -473,6 +477,7 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
         Some(c) => multi::against_control(tree, &methods, c, opts)?,
         None => Vec::new(),
     };
+    let qd = qd::analyse(tree, opts, control.as_deref())?;
     Ok(Report {
         version: env!("CARGO_PKG_VERSION"),
         dir: tree.dir.display().to_string(),
@@ -484,6 +489,7 @@ pub fn analyse(tree: &RunTree, opts: &ReportOptions) -> Result<Report, ReportErr
         paper: PAPER,
         control,
         vs_control,
+        qd,
     })
 }
 
@@ -715,6 +721,10 @@ pub fn write_report(
         }
     }
     let (forest, evals_plot) = multi::write_plots(&out, &mut report)?;
+    if let Some(mut q) = report.qd.take() {
+        qd::write_plots(&tree, &mut q, &out, &mut report.warnings);
+        report.qd = Some(q);
+    }
     let stats_path = out.join("stats.json");
     let mut json = serde_json::to_string_pretty(&report)?;
     json.push('\n');
@@ -726,7 +736,12 @@ pub fn write_report(
         (None, None) => None,
     };
     let md = render_markdown(&report, image)
-        + &multi::render_markdown(&report, forest.as_deref(), evals_plot.as_deref());
+        + &multi::render_markdown(&report, forest.as_deref(), evals_plot.as_deref())
+        + &report
+            .qd
+            .as_ref()
+            .map(qd::render_markdown)
+            .unwrap_or_default();
     crate::io::write_atomic(&md_path, md.as_bytes()).map_err(io_err(&md_path))?;
     Ok((
         report,
