@@ -328,3 +328,124 @@ fn the_report_of_a_map_tree_has_a_qd_section_from_the_runs_qd_csv() {
     let stats = fs::read_to_string(tree.join("stats.json")).unwrap();
     assert!(stats.contains("\"qd\""));
 }
+
+fn scope_bin(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_scope"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_cli_writes_archive_parquet_adapts_and_refuses_bad_input_in_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("map.toml");
+    fs::write(&cfg, tiny_map().to_toml()).unwrap();
+    let map = tmp.path().join("map");
+    let s = |p: &Path| p.display().to_string();
+    let out = scope_bin(&[
+        "evolve",
+        "--config",
+        &s(&cfg),
+        "--out",
+        &s(&map),
+        "--jobs",
+        "2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(map.join("archive.parquet").is_file());
+    let dir = tmp.path().join("adapt");
+    let out = scope_bin(&[
+        "adapt",
+        "--archive",
+        &s(&map),
+        "--damage",
+        "LA=shortened:0.6",
+        "--max-trials",
+        "3",
+        "--scratch-factor",
+        "0",
+        "--out",
+        &s(&dir),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("intelligent trial and error") && stdout.contains("(b)"),
+        "{stdout}"
+    );
+    let rep: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.join("adapt.json")).unwrap()).unwrap();
+    let trials = rep["trials"].as_array().unwrap().len();
+    assert!((1..=3).contains(&trials));
+    let csv = fs::read_to_string(dir.join("trials.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + trials);
+    for (args, says) in [
+        (
+            vec![
+                "adapt",
+                "--archive",
+                &s(&map),
+                "--damage",
+                "RM=broken",
+                "--out",
+                &s(&dir),
+            ],
+            "--damage RM=broken",
+        ),
+        (
+            vec![
+                "adapt",
+                "--archive",
+                &s(&dir),
+                "--damage",
+                "RM=missing",
+                "--out",
+                &s(&dir),
+            ],
+            "archive.json",
+        ),
+        (
+            vec![
+                "adapt",
+                "--archive",
+                &s(&map),
+                "--damage",
+                "RM=missing",
+                "--max-trials",
+                "0",
+                "--out",
+                &s(&dir),
+            ],
+            "--max-trials",
+        ),
+        (
+            vec![
+                "replay",
+                "--archive",
+                &s(&map),
+                "--cell",
+                "64",
+                "--out",
+                &s(&dir.join("r.html")),
+            ],
+            "--cell 64",
+        ),
+    ] {
+        let out = scope_bin(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(says) && err.trim_end().lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}
