@@ -651,13 +651,19 @@ pub fn preset_layer(name: &str) -> Result<(String, String), ConfigError> {
 }
 
 /// Merges `over` into `base`: tables merge key by key, recursively; any other value (numbers,
-/// strings, arrays) replaces the base's. A table with a `mode` key is the choice of a kind
-/// (like `compression.selection = { mode = "topk", k = 20 }`) and replaces the base's table
-/// whole, so the fields of two kinds never mix.
+/// strings, arrays) replaces the base's. A table that is the choice of a kind replaces the
+/// base's table whole, so the fields of two kinds never mix: one with a `kind` key (a terrain,
+/// `{ kind = "steps", … }`) or, below the top level, a `mode` key other than `sim`'s
+/// (`compression.selection = { mode = "topk", k = 20 }`). `sim.mode` is the trial mode, a
+/// plain field: an overlay `sim = { mode = "reset" }` keeps every other field of the base's
+/// `sim` (its robot, physics, terrain).
 pub fn merge_tables(base: &mut toml::Table, over: &toml::Table) {
     for (k, v) in over {
+        let kind_choice = |o: &toml::Table| {
+            o.contains_key("kind") || (o.contains_key("mode") && k.as_str() != "sim")
+        };
         match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if !o.contains_key("mode") => {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) if !kind_choice(o) => {
                 merge_tables(b, o)
             }
             _ => {
@@ -685,6 +691,27 @@ fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_trial_mode_overlay_keeps_the_rest_of_sim_and_kinds_replace_whole() {
+        let mut base: toml::Table = toml::from_str(
+            "[sim]\nmodel = \"quadruped\"\nservo_p = 12.0\n[sim.terrain]\nkind = \"rough\"\nheight_m = 0.02\n[compression.selection]\nmode = \"topk\"\nk = 20\n",
+        )
+        .unwrap();
+        let over: toml::Table = toml::from_str(
+            "[sim]\nmode = \"reset\"\n[sim.terrain]\nkind = \"flat\"\n[compression.selection]\nmode = \"block\"\n",
+        )
+        .unwrap();
+        merge_tables(&mut base, &over);
+        let sim = base["sim"].as_table().unwrap();
+        assert_eq!(sim["model"].as_str(), Some("quadruped"));
+        assert_eq!(sim["servo_p"].as_float(), Some(12.0));
+        assert_eq!(sim["mode"].as_str(), Some("reset"));
+        // A new kind brings none of the old kind's fields.
+        assert!(!sim["terrain"].as_table().unwrap().contains_key("height_m"));
+        let sel = base["compression"]["selection"].as_table().unwrap();
+        assert!(!sel.contains_key("k"), "{sel:?}");
+    }
 
     #[test]
     fn paper_preset_equals_the_defaults() {

@@ -168,9 +168,11 @@ impl Suite {
         Ok(s)
     }
 
-    /// The config a condition gives a genome evolved under `base`: `base` with the
-    /// condition's `sim` overlay merged in and reset-mode trials. The error names the
-    /// condition and the field.
+    /// The config a condition gives a genome evolved under `base`: `base` (its robot, physics,
+    /// ground) with the condition's `sim` overlay merged in and reset-mode trials. A
+    /// `sim.randomize` the genome was evolved under is not carried over: a condition is one
+    /// fixed test world (it may set its own `randomize`). The error names the condition and
+    /// the field.
     pub fn condition_config(&self, base: &Config, cond: &Condition) -> Result<Config, SuiteError> {
         let err = |e: ConfigError| SuiteError::Condition {
             source_name: self.source_name.clone(),
@@ -178,6 +180,9 @@ impl Suite {
             message: e.to_string(),
         };
         let mut t = base.to_table();
+        if let Some(toml::Value::Table(sim)) = t.get_mut("sim") {
+            sim.remove("randomize");
+        }
         let mut over = toml::Table::new();
         let mut sim = cond.sim.clone();
         sim.insert("mode".into(), toml::Value::String("reset".into()));
@@ -234,6 +239,32 @@ sim = { damage = [ { leg = "RM", kind = "missing" } ] }
         let missing = s.condition_config(&base, &s.conditions[2]).unwrap();
         assert_eq!(missing.sim.damage[0].kind, scope_sim::DamageKind::Missing);
         assert!(!is_random(&missing.sim));
+    }
+
+    #[test]
+    fn a_condition_keeps_the_genomes_robot_and_physics_and_drops_its_randomize() {
+        let s = Suite::from_toml(OK, "t.toml").unwrap();
+        let mut base = Config::default();
+        base.sim.model = Some("quadruped".into());
+        base.sim.servo_p = 12.5;
+        base.sim.mode = scope_sim::TrialMode::Reset;
+        base.sim.randomize = Some(scope_sim::Randomize {
+            friction_scale: Some([0.5, 1.25]),
+            ..scope_sim::Randomize::default()
+        });
+        let flat = s.condition_config(&base, &s.conditions[0]).unwrap();
+        let mut expect = base.clone();
+        expect.sim.randomize = None;
+        assert_eq!(flat, expect);
+        let push = s.condition_config(&base, &s.conditions[1]).unwrap();
+        assert_eq!(
+            push.sim.model.as_deref(),
+            Some(std::path::Path::new("quadruped"))
+        );
+        assert_eq!(
+            (push.sim.servo_p, push.sim.randomize.is_none()),
+            (12.5, true)
+        );
     }
 
     #[test]
