@@ -168,6 +168,32 @@ impl Suite {
         Ok(s)
     }
 
+    /// Keeps only the conditions whose names match one of `patterns` (`*` matches any run of
+    /// characters: `push-*`, `*-missing`), and the reference, which retained distance divides
+    /// by. A pattern that matches no condition is an error listing the names.
+    pub fn select(&mut self, patterns: &[String]) -> Result<(), SuiteError> {
+        if let Some(p) = patterns
+            .iter()
+            .find(|p| !self.conditions.iter().any(|c| wildcard(p, &c.name)))
+        {
+            return Err(SuiteError::Invalid {
+                source_name: self.source_name.clone(),
+                message: format!(
+                    "--conditions {p}: matches no condition (the suite has {})",
+                    self.conditions
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
+        let reference = self.suite.reference.clone();
+        self.conditions
+            .retain(|c| c.name == reference || patterns.iter().any(|p| wildcard(p, &c.name)));
+        Ok(())
+    }
+
     /// The config a condition gives a genome evolved under `base`: `base` (its robot, physics,
     /// ground) with the condition's `sim` overlay merged in and reset-mode trials. A
     /// `sim.randomize` the genome was evolved under is not carried over: a condition is one
@@ -197,6 +223,26 @@ impl Suite {
         })?;
         Ok(cfg)
     }
+}
+
+/// Whether `name` matches `pattern`, in which `*` stands for any run of characters.
+pub fn wildcard(pattern: &str, name: &str) -> bool {
+    let parts: Vec<&str> = pattern.split('*').collect();
+    if parts.len() == 1 {
+        return pattern == name;
+    }
+    let (first, last) = (parts[0], parts[parts.len() - 1]);
+    if !name.starts_with(first) || name.len() < first.len() + last.len() || !name.ends_with(last) {
+        return false;
+    }
+    let mut rest = &name[first.len()..name.len() - last.len()];
+    for mid in &parts[1..parts.len() - 1] {
+        match rest.find(mid) {
+            Some(i) => rest = &rest[i + mid.len()..],
+            None => return false,
+        }
+    }
+    true
 }
 
 /// Whether trials of `sim` can differ from one another ([`scope_sim::SimConfig::is_random`]).
@@ -264,6 +310,32 @@ sim = { damage = [ { leg = "RM", kind = "missing" } ] }
         assert_eq!(
             (push.sim.servo_p, push.sim.randomize.is_none()),
             (12.5, true)
+        );
+    }
+
+    #[test]
+    fn wildcards_match_like_a_shell_and_a_selection_keeps_the_reference() {
+        for (p, n, want) in [
+            ("push-*", "push-50n", true),
+            ("push-*", "kick-0.5", false),
+            ("*-missing", "rm-lm-missing", true),
+            ("r*-m*g", "rm-lm-missing", true),
+            ("r*-m*g", "rm-shortened", false),
+            ("flat", "flat", true),
+            ("fla", "flat", false),
+            ("*", "anything", true),
+            ("a*a", "a", false),
+        ] {
+            assert_eq!(wildcard(p, n), want, "{p} vs {n}");
+        }
+        let mut s = Suite::from_toml(OK, "t.toml").unwrap();
+        s.select(&["push-*".into()]).unwrap();
+        let names: Vec<&str> = s.conditions.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["flat", "push-100n"]);
+        let e = s.select(&["kick-*".into()]).unwrap_err().to_string();
+        assert!(
+            e.contains("--conditions kick-*") && e.contains("push-100n"),
+            "{e}"
         );
     }
 

@@ -67,6 +67,10 @@ pub struct Args {
     /// The suite: a file, or a built-in suite by name (robustness, terrain-grid).
     #[arg(long, value_name = "S.toml")]
     suite: String,
+    /// Only these conditions of the suite (comma-separated names; `*` matches any run of
+    /// characters, e.g. `push-*,kick-*`); the reference is always kept.
+    #[arg(long, value_delimiter = ',', value_name = "A,B*")]
+    conditions: Option<Vec<String>>,
     /// Trials per (genome, condition) with anything random in it (default: the suite's).
     #[arg(long)]
     trials: Option<usize>,
@@ -141,7 +145,10 @@ fn subjects(args: &Args) -> anyhow::Result<Vec<Subject>> {
 
 /// Runs `scope evaluate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let suite = read_suite(&args.suite)?;
+    let mut suite = read_suite(&args.suite)?;
+    if let Some(c) = &args.conditions {
+        suite.select(c)?;
+    }
     let description = suite.suite.description.clone();
     let control = args.control.clone().or(suite.suite.control.clone());
     let subjects = subjects(&args)?;
