@@ -86,3 +86,41 @@ def test_contrasts_reads_best_so_far_and_gives_the_ratio_of_medians(tmp_path):
     assert best["median_ratio_ci95"]["estimate"] == 2.0  # 6 / 3
     assert final["median_ratio_ci95"]["estimate"] == 1.0
     assert abs(best["p"] - 0.05) < 1e-12  # exact, no ties: 1 of the C(6, 3) = 20 splits
+
+
+def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_random(tmp_path):
+    # Two arms x 3 maps x 2 conditions. ITE's best distance in map r, condition k is
+    # 2 + r + k (arm "a") or 1 + r + k (arm "b"); random's is 0.5 + 0.01 r: per-map means are
+    # 2.5 + r and 1.5 + r, and ITE beats random in every map (no ties: exact one-sided
+    # p = 1/C(6, 3) = 1/20).
+    for arm, base in (("a", 2.0), ("b", 1.0)):
+        for run in range(3):
+            for k, cond in enumerate(("rm-missing", "lm-missing")):
+                d = tmp_path / arm / f"run-{run}" / cond
+                d.mkdir(parents=True)
+                rep = {
+                    "best_distance": base + run + k,
+                    "trials_to_best": 1 + k,
+                    "map_best": {"best_distance": 0.25},
+                    "random": {"best_distance": 0.5 + 0.01 * run},
+                    "scratch": {"best_distance": 3.0},
+                }
+                (d / "adapt.json").write_text(json.dumps(rep))
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/qd_adapt_contrasts.py"), str(tmp_path), "--control", "a"],
+        check=True, capture_output=True, text=True, env=env,
+    )
+    r = json.loads(out.stdout)
+    assert r["conditions"] == ["lm-missing", "rm-missing"]
+    assert [r["per_map"]["a"][str(i)]["ite"] for i in range(3)] == [2.5, 3.5, 4.5]
+    assert r["per_map"]["b"]["0"]["trials_to_best"] == 1.5
+    assert r["medians_over_maps"]["b"]["ite"] == 2.5
+    tests = {t["contrast"]: t for t in r["tests"]}
+    ite_rand = tests["a: ITE > random"]
+    assert ite_rand["n1"] == 3 and abs(ite_rand["p"] - 1 / comb(6, 3)) < 1e-12
+    # Holm across the 3 tests: the smallest p (1/20, two of them) times 3.
+    assert abs(ite_rand["p_holm"] - 3 / comb(6, 3)) < 1e-12
+    vs = tests["b vs a: ITE"]
+    # b's means 1.5, 2.5, 3.5 against a's 2.5, 3.5, 4.5: U = 0 + (0.5) + (1 + 0.5) = 2.
+    assert vs["alternative"] == "two-sided" and vs["u"] == 2.0

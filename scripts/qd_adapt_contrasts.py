@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""The gait-map study's recovery tests (docs/qd.md, M2), from the adapt.json files that
+scripts/qd_adapt_study.sh writes (OUT/<arm>/run-<i>/<condition>/adapt.json).
+
+Per map (arm, run): the mean over the damage conditions of ITE's best distance, of each
+baseline's ((a) the map's best unadapted, (b) as many random elites, (c) the SSGA from scratch
+at 100x the trials), and of ITE's trials to its best. The registered family (Holm across all
+of it): in every arm, ITE > random (one-sided, Mann-Whitney over maps); and map-open-loop vs
+map-scope and map-raw vs map-scope on ITE's per-map mean (two-sided). Numbers come from
+`scope stats mann-whitney` and `scope stats holm` (SCOPE_BIN, default target/release/scope).
+
+    python3 scripts/qd_adapt_contrasts.py OUT [--control map-scope] [--md] [--out m2.json]
+"""
+import argparse
+import glob
+import json
+import os
+import statistics
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from contrasts import fmt, holm, mann_whitney  # noqa: E402
+
+MEASURES = ["ite", "map_best", "random", "scratch", "trials_to_best"]
+
+
+def per_map(out):
+    """{arm: {run: {measure: mean over conditions}}} and the conditions seen."""
+    maps, conds = {}, set()
+    for path in sorted(glob.glob(os.path.join(out, "*", "run-*", "*", "adapt.json"))):
+        cond_dir = os.path.dirname(path)
+        run_dir = os.path.dirname(cond_dir)
+        arm = os.path.basename(os.path.dirname(run_dir))
+        run = int(os.path.basename(run_dir).split("-")[1])
+        a = json.load(open(path))
+        conds.add(os.path.basename(cond_dir))
+        row = maps.setdefault(arm, {}).setdefault(run, {m: [] for m in MEASURES})
+        row["ite"].append(a["best_distance"])
+        row["map_best"].append(a["map_best"]["best_distance"])
+        row["random"].append(a["random"]["best_distance"])
+        if a.get("scratch"):
+            row["scratch"].append(a["scratch"]["best_distance"])
+        row["trials_to_best"].append(a["trials_to_best"])
+    means = {
+        arm: {run: {m: (statistics.mean(v) if v else None) for m, v in r.items()}
+              for run, r in runs.items()}
+        for arm, runs in maps.items()
+    }
+    return means, sorted(conds)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out")
+    ap.add_argument("--control", default="map-scope")
+    ap.add_argument("--md", action="store_true")
+    ap.add_argument("--out", dest="json_out")
+    a = ap.parse_args(argv)
+    means, conds = per_map(a.out)
+    if a.control not in means:
+        sys.exit(f"--control {a.control}: no such arm in {a.out} (found {', '.join(means)})")
+    col = lambda arm, m: [r[m] for _, r in sorted(means[arm].items()) if r[m] is not None]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for arm in sorted(means):
+            r = mann_whitney(tmp, f"{arm}-ite-random", col(arm, "ite"), col(arm, "random"), "greater")
+            rows.append({"contrast": f"{arm}: ITE > random", "alternative": "greater", **r})
+        for arm in sorted(means):
+            if arm == a.control:
+                continue
+            r = mann_whitney(tmp, f"{arm}-vs-control", col(arm, "ite"), col(a.control, "ite"), "two-sided")
+            rows.append({"contrast": f"{arm} vs {a.control}: ITE", "alternative": "two-sided", **r})
+        alpha = holm(rows)
+    summary = {
+        arm: {m: statistics.median(col(arm, m)) if col(arm, m) else None for m in MEASURES}
+        | {"maps": len(means[arm])}
+        for arm in sorted(means)
+    }
+    result = {"conditions": conds, "alpha": alpha, "medians_over_maps": summary,
+              "per_map": means, "tests": rows}
+    if a.json_out:
+        with open(a.json_out, "w") as f:
+            json.dump(result, f, indent=1)
+            f.write("\n")
+    if a.md:
+        print(f"Conditions ({len(conds)}): {', '.join(conds)}. Per map: the mean over them.\n")
+        print("| arm | maps | ITE best (m) | (a) map's best | (b) random | (c) from scratch | ITE trials to best |")
+        print("|---|---|---|---|---|---|---|")
+        f2 = lambda v: "–" if v is None else f"{v:.2f}"
+        for arm, s in summary.items():
+            print(f"| {arm} | {s['maps']} | {f2(s['ite'])} | {f2(s['map_best'])} | {f2(s['random'])} | "
+                  f"{f2(s['scratch'])} | {f2(s['trials_to_best'])} |")
+        print("\n(medians over maps)\n")
+        print("| contrast | n | U | p | Holm p | A12 | median diff [95% CI] |")
+        print("|---|---|---|---|---|---|---|")
+        for r in rows:
+            md = r["median_diff_ci95"]
+            print(f"| {r['contrast']} | {r['n1']}, {r['n2']} | {r['u']:g} | {fmt(r['p'])} | "
+                  f"{fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['a12']:.2f} | "
+                  f"{md['estimate']:+.3f} [{md['lo']:+.3f}, {md['hi']:+.3f}] |")
+    else:
+        json.dump(result, sys.stdout, indent=1)
+        print()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
