@@ -22,6 +22,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use scope_sim::{PoseHistory, PoseSensor, SimConfig, Trace};
 
+use crate::plots::{VIRIDIS, colour_map};
+
 /// File names written by [`write_pngs`], in order.
 pub const PNG_NAMES: [&str; 3] = ["pose-history.png", "dct-magnitude.png", "energy-ratio.png"];
 
@@ -226,34 +228,6 @@ fn draw_png(
         f(root).map_err(|e| draw_err(e.to_string()))
     })
 }
-
-/// Piecewise-linear colour map through `stops` (evenly spaced), `t` in [0, 1].
-fn colour_map(stops: &[(u8, u8, u8)], t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let s = t * (stops.len() - 1) as f64;
-    let i = (s.floor() as usize).min(stops.len() - 2);
-    let f = s - i as f64;
-    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
-    let (a, b) = (stops[i], stops[i + 1]);
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
-
-/// Viridis, sampled at 9 points (sequential: low = dark blue, high = yellow).
-const VIRIDIS: [(u8, u8, u8); 9] = [
-    (68, 1, 84),
-    (71, 45, 123),
-    (59, 82, 139),
-    (44, 114, 142),
-    (33, 145, 140),
-    (40, 174, 128),
-    (94, 201, 98),
-    (173, 220, 48),
-    (253, 231, 37),
-];
 
 /// Red-white-blue, for signed values (negative = blue, positive = red).
 const DIVERGING: [(u8, u8, u8); 7] = [

@@ -575,29 +575,38 @@ pub struct MapImage {
     pub y_label: String,
 }
 
-/// The colour of `t` in [0, 1] on a viridis-like scale (dark purple → teal → yellow).
-pub fn map_colour(t: f64) -> RGBColor {
-    const STOPS: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
+/// Piecewise-linear colour map through `stops` (evenly spaced), `t` in [0, 1] (a non-finite
+/// `t` is 0).
+pub fn colour_map(stops: &[(u8, u8, u8)], t: f64) -> RGBColor {
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let f = t * (STOPS.len() - 1) as f64;
-    let i = (f.floor() as usize).min(STOPS.len() - 2);
-    let u = f - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    RGBColor(
-        (a.0 + (b.0 - a.0) * u).round() as u8,
-        (a.1 + (b.1 - a.1) * u).round() as u8,
-        (a.2 + (b.2 - a.2) * u).round() as u8,
-    )
+    let s = t * (stops.len() - 1) as f64;
+    let i = (s.floor() as usize).min(stops.len() - 2);
+    let f = s - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (stops[i], stops[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Viridis, sampled at 9 points (sequential: low = dark purple, high = yellow).
+pub const VIRIDIS: [(u8, u8, u8); 9] = [
+    (68, 1, 84),
+    (71, 45, 123),
+    (59, 82, 139),
+    (44, 114, 142),
+    (33, 145, 140),
+    (40, 174, 128),
+    (94, 201, 98),
+    (173, 220, 48),
+    (253, 231, 37),
+];
+
+/// The colour of `t` in [0, 1] on [`VIRIDIS`] (dark purple → teal → yellow).
+pub fn map_colour(t: f64) -> RGBColor {
+    colour_map(&VIRIDIS, t)
 }
 
 /// A gait map as a PNG at `path`, atomically: one square per cell coloured by its value
