@@ -68,7 +68,7 @@ impl Config {
     fn with_overrides_json(&self, overrides: &str) -> PyResult<Config> {
         let over: toml::Table =
             serde_json::from_str(overrides).map_err(|e| value_err(format!("overrides: {e}")))?;
-        let mut t = self.inner.to_table();
+        let mut t = self.inner.to_table().map_err(value_err)?;
         merge_tables(&mut t, &over);
         let inner = RunConfig::from_table(t, "overrides").map_err(value_err)?;
         inner.validate().map_err(value_err)?;

@@ -474,9 +474,12 @@ impl Config {
             })
     }
 
-    /// The config as a TOML table (for layering).
-    pub fn to_table(&self) -> toml::Table {
-        toml::Table::try_from(self).unwrap_or_default()
+    /// The config as a TOML table (for layering). An error rather than an empty table if it
+    /// ever cannot be written as TOML: layering over an empty table would silently give the
+    /// defaults.
+    pub fn to_table(&self) -> Result<toml::Table, ConfigError> {
+        toml::Table::try_from(self)
+            .map_err(|e| ConfigError::Section(format!("the config as a TOML table: {e}")))
     }
 
     /// The resolved config as TOML (what `scope config show` prints and runs record).

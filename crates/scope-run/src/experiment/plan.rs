@@ -252,8 +252,8 @@ impl ExperimentPlan {
             layers.push((p.display().to_string(), text));
         }
         let mut base = Config::from_layers(&layers)
-            .map_err(|err| bad(format!("the base config: {err}")))?
-            .to_table();
+            .and_then(|c| c.to_table())
+            .map_err(|err| bad(format!("the base config: {err}")))?;
         if let Some(g) = e.generations {
             let mut t = toml::Table::new();
             let mut run = toml::Table::new();

@@ -205,7 +205,7 @@ impl Suite {
             condition: cond.name.clone(),
             message: e.to_string(),
         };
-        let mut t = base.to_table();
+        let mut t = base.to_table().map_err(err)?;
         if let Some(toml::Value::Table(sim)) = t.get_mut("sim") {
             sim.remove("randomize");
         }
