@@ -112,6 +112,9 @@ pub struct Ite {
     scale: f64,
     /// (candidate, observed performance ÷ scale), in trial order.
     tried: Vec<(usize, f64)>,
+    /// The scaled posterior (mean, sd) after the last tell: computed once per trial, read by
+    /// `stopped`, `next` and `posterior`.
+    post: (Vec<f64>, Vec<f64>),
 }
 
 /// The posterior at every candidate, in the map's units.
@@ -161,12 +164,15 @@ impl Ite {
                 reason: "must be > 0 (performances are scaled by it)".into(),
             });
         }
+        let prior: Vec<f64> = prior.iter().map(|p| p / scale).collect();
+        let post = (prior.clone(), vec![1.0; prior.len()]);
         Ok(Ite {
-            prior: prior.iter().map(|p| p / scale).collect(),
+            prior,
             cfg,
             points,
             scale,
             tried: Vec::new(),
+            post,
         })
     }
 
@@ -203,7 +209,7 @@ impl Ite {
 
     /// The posterior mean and standard deviation at every candidate (the map's units).
     pub fn posterior(&self) -> Posterior {
-        let (mean, sd) = self.posterior_scaled();
+        let (mean, sd) = &self.post;
         Posterior {
             mean: mean.iter().map(|m| m * self.scale).collect(),
             sd: sd.iter().map(|s| s * self.scale).collect(),
@@ -249,8 +255,12 @@ impl Ite {
     /// Why the search is over, or `None` while it goes on.
     pub fn stopped(&self) -> Option<IteStop> {
         if let Some((_, best)) = self.best() {
-            let (mean, _) = self.posterior_scaled();
-            let top = mean.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let top = self
+                .post
+                .0
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
             if best / self.scale >= self.cfg.alpha * top {
                 return Some(IteStop::Reached);
             }
@@ -270,7 +280,7 @@ impl Ite {
         if self.stopped().is_some() {
             return None;
         }
-        let (mean, sd) = self.posterior_scaled();
+        let (mean, sd) = &self.post;
         let mut best: Option<(usize, f64)> = None;
         for c in 0..self.points.len() {
             if self.tried.iter().any(|&(i, _)| i == c) {
@@ -301,6 +311,7 @@ impl Ite {
             });
         }
         self.tried.push((index, performance / self.scale));
+        self.post = self.posterior_scaled();
         Ok(())
     }
 }

@@ -23,7 +23,7 @@ use scope_evo::{Algorithm, Elite, Ite, IteConfig, IteStop};
 use scope_sim::{Damage, DamageKind};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{Config, ConfigError};
+use crate::config::ConfigError;
 use crate::error::EvolveError;
 use crate::eval::Evaluator;
 use crate::evolve::{self, RunOptions};
@@ -259,13 +259,12 @@ pub struct AdaptReport {
     pub scratch: Option<Baseline>,
 }
 
-/// The damaged world of `map`'s robot: its config with `damage` (validated: a leg the robot
-/// does not have is a one-line error).
-pub fn damaged_config(map: &GaitMap, damage: &[Damage]) -> Result<Config, ConfigError> {
+/// The damaged world of `map`'s robot, resolved once: its config with `damage` (a leg the
+/// robot does not have is a one-line error).
+pub fn damaged_setup(map: &GaitMap, damage: &[Damage]) -> Result<RunSetup, ConfigError> {
     let mut cfg = map.best.config.clone();
     cfg.sim.damage = damage.to_vec();
-    RunSetup::resolve(&cfg)?;
-    Ok(cfg)
+    RunSetup::resolve(&cfg)
 }
 
 /// One trial of `elite` in the world of `setup`: a fresh evaluator with the map's input state.
@@ -303,8 +302,7 @@ pub fn adapt(
         )
         .into());
     }
-    let cfg = damaged_config(map, &opts.damage)?;
-    let setup = RunSetup::resolve(&cfg)?;
+    let setup = damaged_setup(map, &opts.damage)?;
     let elites = &map.archive.elites;
     let mut ite = Ite::new(
         elites.iter().map(|e| e.descriptor.clone()).collect(),
@@ -371,7 +369,7 @@ pub fn adapt(
 
     // (c) The GA from scratch on the damaged robot.
     let scratch = if opts.scratch_factor > 0 {
-        let mut sc = cfg.clone();
+        let mut sc = setup.config.clone();
         sc.qd = None;
         sc.optimizer.algorithm = Algorithm::Ssga;
         sc.run.seed = opts.seed;
