@@ -11,6 +11,8 @@ in both.
     pip install ribs numpy
     SCOPE_BIN=target/release/scope python3 scripts/qd_arm_pyribs.py [--dim 10] [--evals 20000] \\
         [--seeds 1-5] [--json docs/optimisers/qd-arm.json]
+    # the CVT archive (pyribs's CVTArchive: sklearn k-means, n_init 1, random init, Lloyd):
+    ... qd_arm_pyribs.py --archive cvt:1000 --cvt-samples 20000 --json docs/optimisers/qd-arm-cvt.json
 
 Prints one JSON object: per seed and median over the seeds, coverage, QD score and max fitness
 of each, their ratios (scope / pyribs), and evaluations per second of each.
@@ -37,18 +39,34 @@ def arm(sols):
     return -np.var(sols, axis=1), np.stack([x, y], axis=1)
 
 
-def pyribs_run(dim, evals, seed, batch=100):
-    from ribs.archives import GridArchive
+def cvt_cells(spec):
+    """K of an archive spec `cvt:K`, or None for a grid."""
+    return int(spec[4:]) if spec.startswith("cvt:") else None
+
+
+def pyribs_run(dim, evals, seed, batch=100, spec="100x100", cvt_samples=20000):
+    from ribs.archives import CVTArchive, GridArchive
     from ribs.emitters import IsoLineEmitter
     from ribs.schedulers import Scheduler
 
-    archive = GridArchive(
-        solution_dim=dim,
-        dims=[100, 100],
-        ranges=[(-1, 1), (-1, 1)],
-        qd_score_offset=-np.pi**2,
-        seed=seed,
-    )
+    k = cvt_cells(spec)
+    if k is None:
+        archive = GridArchive(
+            solution_dim=dim,
+            dims=[int(b) for b in spec.split("x")],
+            ranges=[(-1, 1), (-1, 1)],
+            qd_score_offset=-np.pi**2,
+            seed=seed,
+        )
+    else:
+        archive = CVTArchive(
+            solution_dim=dim,
+            centroids=k,
+            samples=cvt_samples,
+            ranges=[(-1, 1), (-1, 1)],
+            qd_score_offset=-np.pi**2,
+            seed=seed,
+        )
     emitter = IsoLineEmitter(
         archive,
         x0=np.zeros(dim),
@@ -77,10 +95,11 @@ def pyribs_run(dim, evals, seed, batch=100):
     }
 
 
-def scope_run(dim, evals, seed, batch=100):
+def scope_run(dim, evals, seed, batch=100, spec="100x100", cvt_samples=20000):
     cmd = [
         SCOPE, "optimize", "--algorithm", "map-elites", "--function", "arm",
-        "--dim", str(dim), "--archive", "100x100", "--emitter", "iso-line",
+        "--dim", str(dim), "--archive", spec, "--cvt-samples", str(cvt_samples),
+        "--emitter", "iso-line",
         "--iso-sigma", "0.01", "--line-sigma", "0.2", "--batch", str(batch),
         "--evals", str(evals), "--seed", str(seed),
     ]
@@ -102,21 +121,26 @@ def main():
     ap.add_argument("--dim", type=int, default=10)
     ap.add_argument("--evals", type=int, default=20000)
     ap.add_argument("--seeds", default="1-5")
+    ap.add_argument("--archive", default="100x100", help="AxB (a grid) or cvt:K")
+    ap.add_argument("--cvt-samples", type=int, default=20000)
     ap.add_argument("--json")
     a = ap.parse_args()
     lo, _, hi = a.seeds.partition("-")
     seeds = list(range(int(lo), int(hi or lo) + 1))
     runs = {"scope": [], "pyribs": []}
     for s in seeds:
-        runs["scope"].append(scope_run(a.dim, a.evals, s))
-        runs["pyribs"].append(pyribs_run(a.dim, a.evals, s))
+        runs["scope"].append(scope_run(a.dim, a.evals, s, spec=a.archive, cvt_samples=a.cvt_samples))
+        runs["pyribs"].append(pyribs_run(a.dim, a.evals, s, spec=a.archive, cvt_samples=a.cvt_samples))
     med = {
         k: {m: statistics.median(r[m] for r in v) for m in v[0]} for k, v in runs.items()
     }
     import ribs
 
     out = {
-        "problem": f"planar arm, {a.dim} links, 100x100 grid over [-1,1]^2, iso-line "
+        "problem": f"planar arm, {a.dim} links, "
+        + (f"{a.archive} grid" if cvt_cells(a.archive) is None
+           else f"CVT of {cvt_cells(a.archive)} centroids from {a.cvt_samples} samples")
+        + " over [-1,1]^2, iso-line "
         f"(iso 0.01, line 0.2) from x0 = 0, batch 100, {a.evals} evaluations, "
         "QD score offset -pi^2",
         "seeds": seeds,

@@ -6,13 +6,13 @@
 //!     cargo bench -p scope-evo --bench archive
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use scope_evo::{Emitter, Evaluation, GridArchive, MapElites, MapElitesConfig, Optimizer};
+use scope_evo::{Archive, Emitter, Evaluation, MapElites, MapElitesConfig, Optimizer};
 
 fn bench(c: &mut Criterion) {
-    let mut archive = GridArchive::new(vec![5; 6], vec![[0.0, 1.0]; 6]).unwrap();
+    let mut archive = Archive::grid(vec![5; 6], vec![[0.0, 1.0]; 6]).unwrap();
     let genome = vec![0.1; 108];
     let mut k = 0u64;
-    c.bench_function("GridArchive::insert (6-D, 15 625 cells, 108 genes)", |b| {
+    c.bench_function("Archive::insert (6-D, 15 625 cells, 108 genes)", |b| {
         b.iter(|| {
             k = k
                 .wrapping_mul(6364136223846793005)
@@ -35,6 +35,7 @@ fn bench(c: &mut Criterion) {
         x0: 0.0,
         bounds: Some([-1.0, 1.0]),
         qd_offset: 0.0,
+        cvt: None,
     };
     let mut me = MapElites::new(cfg, 108, 1).unwrap();
     let mut t = 0u64;

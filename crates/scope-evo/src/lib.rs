@@ -103,8 +103,8 @@ pub use es::{EsConfig, MAX_ES_GENOME_LEN, default_popsize};
 pub use ga::{Batch, Breeding, Individual, SteadyStateGa, Told};
 pub use ite::{Ite, IteConfig, IteStop, Posterior, matern52};
 pub use map_elites::{
-    Elite, Emitter, GridArchive, Insert, MAX_CELLS, MapElites, MapElitesConfig, QdStats,
-    planar_arm, planar_arm_batch,
+    Archive, CvtConfig, Elite, Emitter, Insert, MAX_CELLS, MAX_CVT_SAMPLES, MapElites,
+    MapElitesConfig, QdStats, planar_arm, planar_arm_batch,
 };
 pub use ops::Mutation;
 pub use optimizer::{Evaluation, Optimizer, run_optimizer};

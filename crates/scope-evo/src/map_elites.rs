@@ -1,12 +1,15 @@
-//! [`MapElites`]: quality diversity with a grid archive (Mouret & Clune 2015), behind the same
+//! [`MapElites`]: quality diversity with a grid or CVT archive (Mouret & Clune 2015;
+//! Vassiliades, Chatzilygeroudis & Mouret 2018), behind the same
 //! ask/tell [`Optimizer`] surface, the behaviour descriptors carried by
 //! [`Optimizer::tell_evaluations`].
 //!
-//! - **Archive** ([`GridArchive`]): any number of descriptor dimensions, each cut into `bins`
+//! - **Archive** ([`Archive`]), a grid: any number of descriptor dimensions, each cut into `bins`
 //!   equal intervals over `[lo, hi]`; a descriptor value `d` falls in bin
 //!   `clamp(⌊(d − lo) / (hi − lo) · bins⌋, 0, bins − 1)` (pyribs's `GridArchive`: values outside
 //!   the range go to the edge bins), and the cell index is row-major over the dimensions. A
-//!   cell keeps one elite; a newcomer replaces it only when **strictly** better.
+//!   cell keeps one elite; a newcomer replaces it only when **strictly** better. Or a CVT:
+//!   `k` centroids from seeded k-means on uniform samples of the descriptor space
+//!   ([`cvt_centroids`]), a descriptor in the cell of its nearest centroid.
 //! - **Emitters** ([`Emitter`]): Gaussian mutation `x' = x_i + σ·N(0, I)`, or iso+line
 //!   variation (Vassiliades & Mouret 2018) `x' = x_i + σ_iso·N(0, I) + σ_line·N(0, 1)·(x_j − x_i)`,
 //!   with `x_i`, `x_j` elites drawn uniformly with replacement; while the archive is empty a
@@ -61,11 +64,21 @@ pub enum Insert {
     Rejected,
 }
 
-/// A grid of cells over the descriptor space, one elite per cell.
+/// Cells over the descriptor space, one elite per cell: a grid, or a centroidal Voronoi
+/// tessellation (CVT).
+///
+/// - **Grid** (`centroids` empty): `bins[k]` equal bins per dimension, the cell index row-major.
+/// - **CVT** (`bins` empty): `k` centroids `c_1 … c_k`; a descriptor `d` belongs to the cell of
+///   its nearest centroid, `argmin_i |d − c_i|²` (the lowest index on a tie), in descriptor
+///   units. [`cvt_centroids`] computes the centroids; they are part of the archive's state, so
+///   a checkpoint and `archive.json` carry them.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct GridArchive {
+pub struct Archive {
     bins: Vec<usize>,
     ranges: Vec<[f64; 2]>,
+    /// The CVT's centroids (empty for a grid).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    centroids: Vec<Vec<f64>>,
     /// The elites in the order their cells were first filled.
     elites: Vec<Elite>,
     /// Cell → position in `elites` (rebuilt on deserialisation).
@@ -90,54 +103,109 @@ pub struct QdStats {
     pub mean_fitness: f64,
 }
 
-impl GridArchive {
+fn bad_config(field: &'static str, value: String, reason: &str) -> EvoError {
+    EvoError::InvalidConfig {
+        field,
+        value,
+        reason: reason.into(),
+    }
+}
+
+/// Checks descriptor ranges: at least one, each finite `lo < hi`.
+fn check_ranges(ranges: &[[f64; 2]]) -> Result<(), EvoError> {
+    if ranges.is_empty() {
+        return Err(bad_config(
+            "qd.ranges",
+            "[]".into(),
+            "give one [lo, hi] per descriptor dimension (at least one)",
+        ));
+    }
+    if let Some(r) = ranges
+        .iter()
+        .find(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi))
+    {
+        return Err(bad_config(
+            "qd.ranges",
+            format!("{r:?}"),
+            "each range must be [lo, hi] with finite lo < hi",
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a grid's shape without building it: one bin count (≥ 1) per range, at most
+/// [`MAX_CELLS`] cells.
+fn check_grid(bins: &[usize], ranges: &[[f64; 2]]) -> Result<(), EvoError> {
+    if bins.is_empty() || bins.len() != ranges.len() {
+        return Err(bad_config(
+            "qd.bins",
+            format!("{} dimensions for {} ranges", bins.len(), ranges.len()),
+            "give one bin count per descriptor dimension (at least one)",
+        ));
+    }
+    if let Some(k) = bins.iter().position(|&b| b == 0) {
+        return Err(bad_config(
+            "qd.bins",
+            format!("{bins:?}"),
+            &format!("dimension {k} has 0 bins; each needs at least 1"),
+        ));
+    }
+    check_ranges(ranges)?;
+    let cells = bins
+        .iter()
+        .try_fold(1usize, |acc, &b| acc.checked_mul(b))
+        .filter(|&c| c <= MAX_CELLS);
+    if cells.is_none() {
+        return Err(bad_config(
+            "qd.bins",
+            format!("{bins:?}"),
+            &format!("the grid would have more than {MAX_CELLS} cells"),
+        ));
+    }
+    Ok(())
+}
+
+impl Archive {
     /// An empty grid of `bins[k]` bins over `ranges[k] = [lo, hi]` for each descriptor
     /// dimension k. Errors: no dimension, a zero bin count, an empty or non-finite range, more
     /// than [`MAX_CELLS`] cells.
-    pub fn new(bins: Vec<usize>, ranges: Vec<[f64; 2]>) -> Result<GridArchive, EvoError> {
-        let bad = |field: &'static str, value: String, reason: &str| EvoError::InvalidConfig {
-            field,
-            value,
-            reason: reason.into(),
-        };
-        if bins.is_empty() || bins.len() != ranges.len() {
-            return Err(bad(
-                "qd.bins",
-                format!("{} dimensions for {} ranges", bins.len(), ranges.len()),
-                "give one bin count per descriptor dimension (at least one)",
-            ));
-        }
-        if let Some(k) = bins.iter().position(|&b| b == 0) {
-            return Err(bad(
-                "qd.bins",
-                format!("{bins:?}"),
-                &format!("dimension {k} has 0 bins; each needs at least 1"),
-            ));
-        }
-        if let Some(r) = ranges
-            .iter()
-            .find(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi))
-        {
-            return Err(bad(
-                "qd.ranges",
-                format!("{r:?}"),
-                "each range must be [lo, hi] with finite lo < hi",
-            ));
-        }
-        let cells = bins
-            .iter()
-            .try_fold(1usize, |acc, &b| acc.checked_mul(b))
-            .filter(|&c| c <= MAX_CELLS);
-        if cells.is_none() {
-            return Err(bad(
-                "qd.bins",
-                format!("{bins:?}"),
-                &format!("the grid would have more than {MAX_CELLS} cells"),
-            ));
-        }
-        Ok(GridArchive {
+    pub fn grid(bins: Vec<usize>, ranges: Vec<[f64; 2]>) -> Result<Archive, EvoError> {
+        check_grid(&bins, &ranges)?;
+        Ok(Archive {
             bins,
             ranges,
+            centroids: Vec::new(),
+            elites: Vec::new(),
+            slot: BTreeMap::new(),
+        })
+    }
+
+    /// An empty CVT archive with the given centroids (each of `ranges.len()` finite values), e.g.
+    /// from [`cvt_centroids`] or read from a file. Errors: no centroid, more than
+    /// [`MAX_CELLS`], a centroid of the wrong length or with a non-finite value.
+    pub fn cvt(centroids: Vec<Vec<f64>>, ranges: Vec<[f64; 2]>) -> Result<Archive, EvoError> {
+        check_ranges(&ranges)?;
+        if centroids.is_empty() || centroids.len() > MAX_CELLS {
+            return Err(bad_config(
+                "qd.cells",
+                centroids.len().to_string(),
+                &format!("a CVT archive needs 1 to {MAX_CELLS} centroids"),
+            ));
+        }
+        if let Some(i) = centroids
+            .iter()
+            .position(|c| c.len() != ranges.len() || !c.iter().all(|v| v.is_finite()))
+        {
+            return Err(bad_config(
+                "qd.centroids",
+                format!("centroid {i} = {:?}", centroids[i]),
+                &format!("each centroid needs {} finite values", ranges.len()),
+            ));
+        }
+        Ok(Archive {
+            bins: Vec::new(),
+            ranges,
+            centroids,
             elites: Vec::new(),
             slot: BTreeMap::new(),
         })
@@ -145,16 +213,43 @@ impl GridArchive {
 
     /// Descriptor dimensions.
     pub fn dims(&self) -> usize {
-        self.bins.len()
+        self.ranges.len()
     }
 
-    /// Cells in the grid: the product of the bins.
+    /// Cells: the product of the bins, or the number of centroids.
     pub fn cells(&self) -> usize {
-        self.bins.iter().product()
+        if self.is_cvt() {
+            self.centroids.len()
+        } else {
+            self.bins.iter().product()
+        }
     }
 
-    /// The cell of descriptor `d` (its length must be [`GridArchive::dims`]).
+    /// Whether this is a CVT archive (else a grid).
+    pub fn is_cvt(&self) -> bool {
+        !self.centroids.is_empty()
+    }
+
+    /// A grid's bins per dimension (empty for a CVT).
+    pub fn bins(&self) -> &[usize] {
+        &self.bins
+    }
+
+    /// `[lo, hi]` per descriptor dimension.
+    pub fn ranges(&self) -> &[[f64; 2]] {
+        &self.ranges
+    }
+
+    /// A CVT's centroids, cell i at position i (empty for a grid).
+    pub fn centroids(&self) -> &[Vec<f64>] {
+        &self.centroids
+    }
+
+    /// The cell of descriptor `d` (its length must be [`Archive::dims`]).
     pub fn cell_of(&self, d: &[f64]) -> usize {
+        if self.is_cvt() {
+            return nearest(&self.centroids, d);
+        }
         let mut cell = 0;
         for ((&x, &[lo, hi]), &b) in d.iter().zip(&self.ranges).zip(&self.bins) {
             let t = ((x - lo) / (hi - lo) * b as f64).floor();
@@ -228,9 +323,13 @@ impl GridArchive {
     }
 
     /// Checks a deserialised archive and rebuilds its cell index.
-    fn rebuilt(mut self) -> Result<GridArchive, String> {
-        let fresh =
-            GridArchive::new(self.bins.clone(), self.ranges.clone()).map_err(|e| e.to_string())?;
+    fn rebuilt(mut self) -> Result<Archive, String> {
+        let fresh = if self.centroids.is_empty() {
+            Archive::grid(self.bins.clone(), self.ranges.clone())
+        } else {
+            Archive::cvt(self.centroids.clone(), self.ranges.clone())
+        }
+        .map_err(|e| e.to_string())?;
         self.slot.clear();
         for (i, e) in self.elites.iter().enumerate() {
             if e.descriptor.len() != fresh.dims() || fresh.cell_of(&e.descriptor) != e.cell {
@@ -247,25 +346,125 @@ impl GridArchive {
     }
 }
 
-impl<'de> Deserialize<'de> for GridArchive {
+impl<'de> Deserialize<'de> for Archive {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(Deserialize)]
         #[serde(deny_unknown_fields)]
         struct Raw {
             bins: Vec<usize>,
             ranges: Vec<[f64; 2]>,
+            #[serde(default)]
+            centroids: Vec<Vec<f64>>,
             elites: Vec<Elite>,
         }
         let r = Raw::deserialize(d)?;
-        GridArchive {
+        Archive {
             bins: r.bins,
             ranges: r.ranges,
+            centroids: r.centroids,
             elites: r.elites,
             slot: BTreeMap::new(),
         }
         .rebuilt()
         .map_err(serde::de::Error::custom)
     }
+}
+
+/// The index of the point of `points` nearest to `d` (squared Euclidean distance; the lowest
+/// index on a tie).
+fn nearest(points: &[Vec<f64>], d: &[f64]) -> usize {
+    let mut best = (0, f64::INFINITY);
+    for (i, c) in points.iter().enumerate() {
+        let dist: f64 = c.iter().zip(d).map(|(a, b)| (a - b) * (a - b)).sum();
+        if dist < best.1 {
+            best = (i, dist);
+        }
+    }
+    best.0
+}
+
+/// The most uniform samples a CVT's k-means may draw (10⁷).
+pub const MAX_CVT_SAMPLES: usize = 10_000_000;
+
+/// The CVT archive's cells (Vassiliades, Chatzilygeroudis & Mouret 2018).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CvtConfig {
+    /// Centroids k (the archive's cells).
+    pub cells: usize,
+    /// Uniform samples of the descriptor space that k-means clusters (≥ k).
+    pub samples: usize,
+}
+
+impl CvtConfig {
+    /// Checks `1 ≤ cells ≤ samples ≤` [`MAX_CVT_SAMPLES`] and `cells ≤` [`MAX_CELLS`].
+    pub fn validate(&self) -> Result<(), EvoError> {
+        if self.cells == 0 || self.cells > MAX_CELLS {
+            return Err(bad_config(
+                "qd.cells",
+                self.cells.to_string(),
+                &format!("a CVT archive needs 1 to {MAX_CELLS} cells"),
+            ));
+        }
+        if self.samples < self.cells || self.samples > MAX_CVT_SAMPLES {
+            return Err(bad_config(
+                "qd.samples",
+                self.samples.to_string(),
+                &format!(
+                    "k-means needs at least as many samples as cells ({}) and at most {MAX_CVT_SAMPLES}",
+                    self.cells
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// ChaCha stream of a CVT's uniform samples and its k-means seed.
+const STREAM_CVT: u64 = 2;
+
+/// A CVT's centroids: `cvt.samples` points drawn uniformly in `ranges` from the seeded stream,
+/// clustered by Lloyd's k-means into `cvt.cells` centroids (linfa-clustering; random initial
+/// centroids among the samples, one run, at most 300 iterations, tolerance 10⁻⁴ on the
+/// centroids' movement). The result depends only on (`cvt`, `ranges`, `seed`), not on the
+/// number of threads: the assignment step runs in parallel, but each sample's nearest centroid
+/// is computed alone and the centroid update is sequential.
+///
+/// Cost: about `samples · cells · dims` flops per iteration (1000 cells from 20 000 6-D samples:
+/// a few seconds).
+pub fn cvt_centroids(
+    cvt: &CvtConfig,
+    ranges: &[[f64; 2]],
+    seed: u64,
+) -> Result<Vec<Vec<f64>>, EvoError> {
+    use linfa::prelude::*;
+    use rand_xoshiro::rand_core::SeedableRng as _;
+    cvt.validate()?;
+    check_ranges(ranges)?;
+    let mut rng = stream(seed, STREAM_CVT);
+    let d = ranges.len();
+    let mut flat = Vec::with_capacity(cvt.samples * d);
+    for _ in 0..cvt.samples {
+        for &[lo, hi] in ranges {
+            flat.push(rng.random_range(lo..hi));
+        }
+    }
+    let x = ndarray::Array2::from_shape_vec((cvt.samples, d), flat)
+        .map_err(|e| EvoError::NumericalBreakdown(format!("cvt: {e}")))?;
+    let km_rng = rand_xoshiro::Xoshiro256Plus::seed_from_u64(rng.random::<u64>());
+    let model = linfa_clustering::KMeans::params_with_rng(cvt.cells, km_rng)
+        .n_runs(1)
+        .init_method(linfa_clustering::KMeansInit::Random)
+        .max_n_iterations(300)
+        .tolerance(1e-4)
+        .fit(&linfa::DatasetBase::from(x))
+        .map_err(|e| EvoError::NumericalBreakdown(format!("cvt: k-means failed: {e}")))?;
+    Ok(model
+        .centroids()
+        .rows()
+        .into_iter()
+        .map(|r| r.to_vec())
+        .collect())
 }
 
 /// How new solutions are made from the elites.
@@ -300,7 +499,7 @@ impl Emitter {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MapElitesConfig {
-    /// Bins per descriptor dimension.
+    /// Bins per descriptor dimension of a grid (empty for a CVT).
     pub bins: Vec<usize>,
     /// `[lo, hi]` of each descriptor dimension.
     pub ranges: Vec<[f64; 2]>,
@@ -318,10 +517,29 @@ pub struct MapElitesConfig {
     /// The QD score's offset: counted from this fitness (a lower bound of the fitness, so the
     /// score only grows as cells fill).
     pub qd_offset: f64,
+    /// A CVT archive instead of the grid (`bins` then empty); its centroids are computed once,
+    /// from the run's seed, when the run starts ([`cvt_centroids`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cvt: Option<CvtConfig>,
 }
 
 impl MapElitesConfig {
-    fn validate(&self) -> Result<(), EvoError> {
+    /// Checks every option without building the archive (a CVT's k-means is not run).
+    pub fn validate(&self) -> Result<(), EvoError> {
+        match &self.cvt {
+            Some(cvt) => {
+                if !self.bins.is_empty() {
+                    return Err(bad_config(
+                        "qd.bins",
+                        format!("{:?}", self.bins),
+                        "a CVT archive has no bins (leave them empty)",
+                    ));
+                }
+                cvt.validate()?;
+                check_ranges(&self.ranges)?;
+            }
+            None => check_grid(&self.bins, &self.ranges)?,
+        }
         let bad = |field: &'static str, value: String, reason: &str| {
             Err(EvoError::InvalidConfig {
                 field,
@@ -382,7 +600,7 @@ struct State {
     genome_len: usize,
     seed: u64,
     rng: ChaCha8Rng,
-    archive: GridArchive,
+    archive: Archive,
     /// Batches told.
     iterations: u64,
     evaluations: u64,
@@ -390,7 +608,7 @@ struct State {
     pending: Option<Batch>,
 }
 
-/// MAP-Elites over a [`GridArchive`] (see the module docs). Needs a descriptor with every
+/// MAP-Elites over an [`Archive`] (see the module docs). Needs a descriptor with every
 /// evaluation: [`Optimizer::tell`] alone is refused, [`Optimizer::tell_evaluations`] inserts.
 ///
 /// ```
@@ -406,6 +624,7 @@ struct State {
 ///     x0: 0.0,
 ///     bounds: Some([-1.0, 1.0]),
 ///     qd_offset: -2.0,
+///     cvt: None,
 /// };
 /// let mut me = MapElites::new(cfg, 2, 7)?;
 /// for _ in 0..50 {
@@ -439,7 +658,13 @@ impl MapElites {
     ) -> Result<MapElites, EvoError> {
         config.validate()?;
         crate::es::check_genome_len(genome_len, 100_000_000, "a guard against typos")?;
-        let archive = GridArchive::new(config.bins.clone(), config.ranges.clone())?;
+        let archive = match &config.cvt {
+            Some(cvt) => Archive::cvt(
+                cvt_centroids(cvt, &config.ranges, seed)?,
+                config.ranges.clone(),
+            )?,
+            None => Archive::grid(config.bins.clone(), config.ranges.clone())?,
+        };
         Ok(MapElites {
             state: State {
                 config,
@@ -455,7 +680,7 @@ impl MapElites {
     }
 
     /// The archive.
-    pub fn archive(&self) -> &GridArchive {
+    pub fn archive(&self) -> &Archive {
         &self.state.archive
     }
 
@@ -614,6 +839,14 @@ impl<'de> Deserialize<'de> for MapElites {
         if !derives_from(&state.rng, state.seed, STREAM_EMIT) {
             return Err(bad(format!("rng does not derive from seed {}", state.seed)));
         }
+        let (a, c) = (&state.archive, &state.config);
+        let cells_fit = match &c.cvt {
+            Some(cvt) => a.centroids.len() == cvt.cells,
+            None => a.centroids.is_empty(),
+        };
+        if a.bins != c.bins || a.ranges != c.ranges || !cells_fit {
+            return Err(bad("the archive's cells do not fit the config".into()));
+        }
         if state
             .archive
             .elites
@@ -670,8 +903,8 @@ pub fn planar_arm_batch(genomes: &[Vec<f64>]) -> Vec<Evaluation> {
 mod tests {
     use super::*;
 
-    fn grid() -> GridArchive {
-        GridArchive::new(vec![4, 3], vec![[0.0, 1.0], [-1.0, 2.0]]).unwrap()
+    fn grid() -> Archive {
+        Archive::grid(vec![4, 3], vec![[0.0, 1.0], [-1.0, 2.0]]).unwrap()
     }
 
     #[test]
@@ -718,7 +951,7 @@ mod tests {
             ),
             (vec![usize::MAX, 4], vec![[0.0, 1.0]; 2], "more than"),
         ] {
-            let msg = GridArchive::new(bins, ranges).unwrap_err().to_string();
+            let msg = Archive::grid(bins, ranges).unwrap_err().to_string();
             assert!(msg.contains(want) && !msg.contains('\n'), "{msg}");
         }
     }
@@ -734,8 +967,18 @@ mod tests {
     }
 
     fn arm_run(seed: u64, batches: usize, cut: Option<usize>) -> MapElites {
+        arm_run_in(None, seed, batches, cut)
+    }
+
+    /// The arm on a 20 × 20 grid, or on a CVT of the given cells.
+    fn arm_run_in(
+        cvt: Option<CvtConfig>,
+        seed: u64,
+        batches: usize,
+        cut: Option<usize>,
+    ) -> MapElites {
         let cfg = MapElitesConfig {
-            bins: vec![20, 20],
+            bins: if cvt.is_some() { vec![] } else { vec![20, 20] },
             ranges: vec![[-1.0, 1.0]; 2],
             emitter: Emitter::IsoLine {
                 iso_sigma: 0.1,
@@ -746,6 +989,7 @@ mod tests {
             x0: 0.0,
             bounds: Some([-std::f64::consts::PI, std::f64::consts::PI]),
             qd_offset: -std::f64::consts::PI.powi(2),
+            cvt,
         };
         let mut me = MapElites::new(cfg, 6, seed).unwrap();
         for b in 0..batches {
@@ -802,5 +1046,177 @@ mod tests {
         // A corrupt state is refused on load.
         let broken = before.replace("\"batch\":30", "\"batch\":0");
         assert!(serde_json::from_str::<MapElites>(&broken).is_err());
+    }
+
+    /// The samples `cvt_centroids` clusters, drawn again from the same stream.
+    fn cvt_samples(cvt: &CvtConfig, ranges: &[[f64; 2]], seed: u64) -> Vec<Vec<f64>> {
+        let mut rng = stream(seed, STREAM_CVT);
+        (0..cvt.samples)
+            .map(|_| {
+                ranges
+                    .iter()
+                    .map(|&[lo, hi]| rng.random_range(lo..hi))
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn cvt_centroids_are_a_lloyd_fixed_point_inside_the_ranges() {
+        let cvt = CvtConfig {
+            cells: 40,
+            samples: 4000,
+        };
+        let ranges = [[0.0, 1.0], [-1.0, 2.0]];
+        let c = cvt_centroids(&cvt, &ranges, 5).unwrap();
+        assert_eq!(c.len(), 40);
+        let x = cvt_samples(&cvt, &ranges, 5);
+        // Lloyd's fixed point, checked naively: every centroid is (within the stop tolerance)
+        // the mean of the samples nearest to it, and none is empty.
+        let mut sum = vec![[0.0; 2]; 40];
+        let mut n = [0usize; 40];
+        for p in &x {
+            let i = nearest(&c, p);
+            sum[i][0] += p[0];
+            sum[i][1] += p[1];
+            n[i] += 1;
+        }
+        for i in 0..40 {
+            assert!(n[i] > 0, "centroid {i} owns no sample");
+            for k in 0..2 {
+                let mean = sum[i][k] / n[i] as f64;
+                assert!(
+                    (mean - c[i][k]).abs() < 1e-3,
+                    "centroid {i}: {mean} vs {:?}",
+                    c[i]
+                );
+                assert!(c[i][k] > ranges[k][0] && c[i][k] < ranges[k][1]);
+            }
+        }
+        // A CVT of uniform samples spreads its cells evenly: no cell owns more than 3× or less
+        // than a third of its fair share (random centres would: their shares are exponential).
+        let fair = 4000.0 / 40.0;
+        assert!(
+            n.iter()
+                .all(|&k| (k as f64) < 3.0 * fair && (k as f64) > fair / 3.0),
+            "{n:?}"
+        );
+        // Seeded: the same seed gives the same centroids, another seed others.
+        assert_eq!(cvt_centroids(&cvt, &ranges, 5).unwrap(), c);
+        assert_ne!(cvt_centroids(&cvt, &ranges, 6).unwrap(), c);
+    }
+
+    #[test]
+    fn cvt_centroids_do_not_depend_on_the_number_of_threads() {
+        let cvt = CvtConfig {
+            cells: 100,
+            samples: 5000,
+        };
+        let ranges = vec![[0.0, 1.0]; 6];
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| cvt_centroids(&cvt, &ranges, 11).unwrap())
+        };
+        assert_eq!(on(1), on(2));
+    }
+
+    #[test]
+    fn a_cvt_run_resumes_bit_identically_and_its_elites_lie_in_their_cells() {
+        let cvt = Some(CvtConfig {
+            cells: 50,
+            samples: 2000,
+        });
+        let whole = arm_run_in(cvt, 3, 30, None);
+        let resumed = arm_run_in(cvt, 3, 30, Some(11));
+        assert_eq!(
+            serde_json::to_string(&whole).unwrap(),
+            serde_json::to_string(&resumed).unwrap()
+        );
+        let a = whole.archive();
+        assert!(a.is_cvt() && a.cells() == 50 && a.bins().is_empty());
+        for (i, c) in a.centroids().iter().enumerate() {
+            assert_eq!(a.cell_of(c), i, "a centroid lies in its own cell");
+        }
+        for e in a.elites() {
+            // The cell is the nearest centroid, by a naive scan.
+            let d2 =
+                |c: &Vec<f64>| (c[0] - e.descriptor[0]).powi(2) + (c[1] - e.descriptor[1]).powi(2);
+            let best = a.centroids().iter().map(d2).fold(f64::INFINITY, f64::min);
+            assert_eq!(d2(&a.centroids()[e.cell]), best);
+            assert_eq!(planar_arm(&e.genome).0, e.fitness);
+        }
+        let s = whole.stats();
+        assert!(s.coverage > 0.3 && s.coverage <= 1.0, "{s:?}");
+        // A checkpoint whose centroids were edited away is refused.
+        let text = serde_json::to_string(&whole).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut v2 = v.clone();
+        v2["archive"]["centroids"].as_array_mut().unwrap().pop();
+        assert!(serde_json::from_value::<MapElites>(v2).is_err());
+    }
+
+    #[test]
+    fn bad_cvt_options_are_one_line_errors_naming_the_field() {
+        let base = MapElitesConfig {
+            bins: vec![],
+            ranges: vec![[0.0, 1.0]; 2],
+            emitter: Emitter::Gaussian { sigma: 0.1 },
+            batch: 10,
+            initial: 0,
+            x0: 0.0,
+            bounds: None,
+            qd_offset: 0.0,
+            cvt: Some(CvtConfig {
+                cells: 10,
+                samples: 100,
+            }),
+        };
+        let cases: Vec<(&str, MapElitesConfig)> = vec![
+            (
+                "qd.bins",
+                MapElitesConfig {
+                    bins: vec![3, 3],
+                    ..base.clone()
+                },
+            ),
+            (
+                "qd.cells",
+                MapElitesConfig {
+                    cvt: Some(CvtConfig {
+                        cells: 0,
+                        samples: 100,
+                    }),
+                    ..base.clone()
+                },
+            ),
+            (
+                "qd.samples",
+                MapElitesConfig {
+                    cvt: Some(CvtConfig {
+                        cells: 10,
+                        samples: 9,
+                    }),
+                    ..base.clone()
+                },
+            ),
+            (
+                "qd.ranges",
+                MapElitesConfig {
+                    ranges: vec![],
+                    ..base.clone()
+                },
+            ),
+        ];
+        for (field, cfg) in cases {
+            let msg = MapElites::new(cfg, 3, 1).unwrap_err().to_string();
+            assert!(
+                msg.starts_with(field) && !msg.contains('\n'),
+                "{field}: {msg}"
+            );
+        }
+        assert!(MapElites::new(base, 3, 1).is_ok());
     }
 }

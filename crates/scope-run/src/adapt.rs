@@ -72,16 +72,22 @@ impl GaitMap {
         })
     }
 
-    /// Cells of the grid.
+    /// Cells of the map.
     pub fn cells(&self) -> usize {
-        self.archive.bins.iter().product()
+        self.archive.cells()
     }
 
     /// The cell named by `spec`: its row-major index (`"4321"`), or one bin per dimension
-    /// (`"0,1,4,2,3,0"`, in the order of `archive.legs`).
+    /// (`"0,1,4,2,3,0"`, in the order of `archive.legs`); a CVT's cells by index only.
     pub fn cell_index(&self, spec: &str) -> Result<usize, String> {
         let bins = &self.archive.bins;
         let err = |why: String| format!("--cell {spec}: {why}");
+        if spec.contains(',') && self.archive.is_cvt() {
+            return Err(err(format!(
+                "a CVT map has no bins; name a cell by its index, 0..{}",
+                self.cells()
+            )));
+        }
         if spec.contains(',') {
             let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
             if parts.len() != bins.len() {

@@ -317,6 +317,10 @@ pub enum QdArchive {
     /// `bins` equal bins per descriptor dimension (`bins^dims` cells).
     #[default]
     Grid,
+    /// A centroidal Voronoi tessellation (Vassiliades et al. 2018): `cells` centroids from seeded
+    /// k-means on `samples` uniform samples of the descriptor space, computed when the run
+    /// starts and stored with it (checkpoint and `archive.json`).
+    Cvt,
 }
 
 /// MAP-Elites' variation operator.
@@ -340,8 +344,16 @@ pub struct QdConfig {
     /// Bins per descriptor dimension (default 5, as Cully et al.: 5⁶ = 15 625 cells on a
     /// hexapod).
     pub bins: usize,
-    /// `grid` (the only one).
+    /// `grid` (default) or `cvt`.
     pub archive: QdArchive,
+    /// A CVT's cells, its k-means centroids (read only by `archive = "cvt"`; default 1000).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cells: Option<usize>,
+    /// The uniform samples a CVT's k-means clusters (read only by `archive = "cvt"`; default
+    /// 20 000, at least `cells`). The k-means costs about `samples × cells × legs` flops per
+    /// iteration: 1000 cells from 20 000 samples take a few seconds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
     /// `iso-line` (default) or `gaussian`.
     pub emitter: QdEmitter,
     /// σ_iso of the iso+line emitter (default 0.02: Vassiliades & Mouret's 0.01 on genes in
@@ -365,6 +377,8 @@ impl Default for QdConfig {
             descriptor: QdDescriptor::DutyFactor,
             bins: 5,
             archive: QdArchive::Grid,
+            cells: None,
+            samples: None,
             emitter: QdEmitter::IsoLine,
             iso_sigma: 0.02,
             line_sigma: 0.2,
@@ -377,11 +391,25 @@ impl Default for QdConfig {
 }
 
 impl QdConfig {
-    /// MAP-Elites' options for a robot of `legs` legs: `bins` bins over [0, 1] per leg, x0 = 0,
-    /// QD offset 0 (a distance is ≥ 0, so the QD score is the sum of the elites' distances).
+    /// A CVT's default cells.
+    pub const DEFAULT_CVT_CELLS: usize = 1000;
+    /// A CVT's default k-means samples.
+    pub const DEFAULT_CVT_SAMPLES: usize = 20_000;
+
+    /// MAP-Elites' options for a robot of `legs` legs: `bins` bins over [0, 1] per leg (or a
+    /// CVT of `cells` over [0, 1]^legs), x0 = 0, QD offset 0 (a distance is ≥ 0, so the QD score
+    /// is the sum of the elites' distances).
     pub fn map_elites(&self, legs: usize) -> scope_evo::MapElitesConfig {
+        let cvt = (self.archive == QdArchive::Cvt).then(|| scope_evo::CvtConfig {
+            cells: self.cells.unwrap_or(Self::DEFAULT_CVT_CELLS),
+            samples: self.samples.unwrap_or(Self::DEFAULT_CVT_SAMPLES),
+        });
         scope_evo::MapElitesConfig {
-            bins: vec![self.bins; legs],
+            bins: if cvt.is_some() {
+                Vec::new()
+            } else {
+                vec![self.bins; legs]
+            },
             ranges: vec![[0.0, 1.0]; legs],
             emitter: match self.emitter {
                 QdEmitter::IsoLine => scope_evo::Emitter::IsoLine {
@@ -395,6 +423,7 @@ impl QdConfig {
             x0: 0.0,
             bounds: Some(self.bounds),
             qd_offset: 0.0,
+            cvt,
         }
     }
 }
@@ -591,6 +620,17 @@ impl Config {
             (Some(_), true) => {}
         }
         let Some(q) = &self.qd else { return Ok(()) };
+        if q.archive == QdArchive::Grid {
+            for (field, v) in [("qd.cells", q.cells), ("qd.samples", q.samples)] {
+                if let Some(v) = v {
+                    return Err(invalid(
+                        field,
+                        v.to_string(),
+                        "is read only by qd.archive = \"cvt\" (this map is a grid: set qd.bins)",
+                    ));
+                }
+            }
+        }
         if q.bins == 0 {
             return Err(invalid("qd.bins", "0".into(), "must be at least 1"));
         }

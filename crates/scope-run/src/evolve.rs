@@ -471,6 +471,7 @@ fn finish(
             &ArchiveFile {
                 bins: me.config().bins.clone(),
                 ranges: me.config().ranges.clone(),
+                centroids: archive.centroids().to_vec(),
                 legs: setup.robot.legs.clone(),
                 stats: stats.clone(),
                 elites: archive.elites().to_vec(),

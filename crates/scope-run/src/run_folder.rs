@@ -125,16 +125,35 @@ pub struct QdRow {
 /// `archive.json`: a finished gait map.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct ArchiveFile {
-    /// Bins per descriptor dimension (one per leg).
+    /// Bins per descriptor dimension (one per leg; empty for a CVT).
     pub bins: Vec<usize>,
     /// `[lo, hi]` of each dimension.
     pub ranges: Vec<[f64; 2]>,
+    /// A CVT's centroids, cell i at position i (absent for a grid).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub centroids: Vec<Vec<f64>>,
     /// The robot's legs, in descriptor order.
     pub legs: Vec<String>,
     /// The final metrics.
     pub stats: QdRow,
     /// The elites, in the order their cells were first filled.
     pub elites: Vec<scope_evo::Elite>,
+}
+
+impl ArchiveFile {
+    /// Cells of the map: the product of the bins, or the number of centroids.
+    pub fn cells(&self) -> usize {
+        if self.centroids.is_empty() {
+            self.bins.iter().product()
+        } else {
+            self.centroids.len()
+        }
+    }
+
+    /// Whether the map is a CVT (else a grid).
+    pub fn is_cvt(&self) -> bool {
+        !self.centroids.is_empty()
+    }
 }
 
 /// What `checkpoint.json` holds: everything a resumed run needs to continue bit-identically.

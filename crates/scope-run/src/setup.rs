@@ -81,17 +81,25 @@ impl RunSetup {
             });
         }
         if let Some(qd) = &cfg.qd {
-            // The archive's size is known only with the robot: bins^legs cells.
-            scope_evo::MapElites::new(qd.map_elites(robot.legs.len()), size.genes, cfg.run.seed)
-                .map_err(|e| ConfigError::Invalid {
-                    field: "qd.bins".into(),
-                    value: qd.bins.to_string(),
-                    allowed: format!(
-                        "gives a grid of {}^{} cells for this robot's {} legs: {e}",
-                        qd.bins,
-                        robot.legs.len(),
-                        robot.legs.len()
-                    ),
+            // The archive's size is known only with the robot: bins^legs cells, or a CVT over
+            // [0, 1]^legs (whose k-means runs only when the run starts, not here).
+            let legs = robot.legs.len();
+            qd.map_elites(legs)
+                .validate()
+                .map_err(|e| match qd.archive {
+                    crate::config::QdArchive::Grid => ConfigError::Invalid {
+                        field: "qd.bins".into(),
+                        value: qd.bins.to_string(),
+                        allowed: format!(
+                            "gives a grid of {}^{legs} cells for this robot's {legs} legs: {e}",
+                            qd.bins
+                        ),
+                    },
+                    crate::config::QdArchive::Cvt => ConfigError::Invalid {
+                        field: "qd".into(),
+                        value: "archive = \"cvt\"".into(),
+                        allowed: e.to_string(),
+                    },
                 })?;
         }
         if let Some(budget) = cfg.run.evaluations {

@@ -6,13 +6,14 @@
 //!
 //! | column | type | what |
 //! |---|---|---|
-//! | `cell` | UInt64 | the row-major cell index over the grid |
-//! | `bin_<leg>` | UInt32, one per descriptor dimension | the cell's bin in that dimension |
+//! | `cell` | UInt64 | the row-major cell index over the grid (a CVT: the centroid's index) |
+//! | `bin_<leg>` | UInt32, one per descriptor dimension (a grid only) | the cell's bin in that dimension |
 //! | `descriptor_<leg>` | Float64, one per dimension | the elite's duty factor of that leg |
 //! | `fitness` | Float64 | its distance (m) |
 //! | `genome` | List\<Float64\> | its genes |
 //!
-//! The file-level metadata holds `bins` and `ranges` as JSON, so a reader can rebuild the grid.
+//! The file-level metadata holds `bins` and `ranges` as JSON, so a reader can rebuild the grid,
+//! and for a CVT map `centroids` (a JSON list of points, cell i at position i).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -72,7 +73,9 @@ pub fn write_archive_parquet(archive: &ArchiveFile, out: &Path) -> Result<usize,
         path: out.display().to_string(),
         why,
     };
-    let d = archive.bins.len();
+    let d = archive.ranges.len();
+    // A CVT has no bins: no bin columns.
+    let nb = archive.bins.len();
     let names: Vec<String> = (0..d)
         .map(|k| {
             archive
@@ -84,7 +87,7 @@ pub fn write_archive_parquet(archive: &ArchiveFile, out: &Path) -> Result<usize,
         .collect();
     let mut fields = vec![Field::new("cell", DataType::UInt64, false)];
     fields.extend(
-        names
+        names[..nb]
             .iter()
             .map(|n| Field::new(format!("bin_{n}"), DataType::UInt32, false)),
     );
@@ -107,7 +110,7 @@ pub fn write_archive_parquet(archive: &ArchiveFile, out: &Path) -> Result<usize,
     let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from_iter_values(
         e.iter().map(|x| x.cell as u64),
     ))];
-    for k in 0..d {
+    for k in 0..nb {
         cols.push(Arc::new(UInt32Array::from_iter_values(
             bins.iter().map(|b| b[k] as u32),
         )));
@@ -130,18 +133,20 @@ pub fn write_archive_parquet(archive: &ArchiveFile, out: &Path) -> Result<usize,
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| enc(e.to_string()))?;
 
     let meta = |k: &str, v: String| KeyValue::new(k.to_string(), v);
+    let json = |v: serde_json::Result<String>| v.map_err(|e| enc(e.to_string()));
+    let mut kv = vec![
+        meta("bins", json(serde_json::to_string(&archive.bins))?),
+        meta("ranges", json(serde_json::to_string(&archive.ranges))?),
+    ];
+    if archive.is_cvt() {
+        kv.push(meta(
+            "centroids",
+            json(serde_json::to_string(&archive.centroids))?,
+        ));
+    }
     let props = parquet::file::properties::WriterProperties::builder()
         .set_compression(parquet::basic::Compression::SNAPPY)
-        .set_key_value_metadata(Some(vec![
-            meta(
-                "bins",
-                serde_json::to_string(&archive.bins).map_err(|e| enc(e.to_string()))?,
-            ),
-            meta(
-                "ranges",
-                serde_json::to_string(&archive.ranges).map_err(|e| enc(e.to_string()))?,
-            ),
-        ]))
+        .set_key_value_metadata(Some(kv))
         .build();
     let mut w = parquet::arrow::ArrowWriter::try_new(Vec::new(), schema, Some(props))
         .map_err(|e| enc(e.to_string()))?;
@@ -274,6 +279,7 @@ mod tests {
         let a = ArchiveFile {
             bins: vec![3, 3],
             ranges: vec![[0.0, 1.0]; 2],
+            centroids: vec![],
             legs: vec!["RP".into(), "LP".into()],
             stats: crate::run_folder::QdRow {
                 batch: 0,

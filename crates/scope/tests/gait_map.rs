@@ -449,3 +449,127 @@ fn the_cli_writes_archive_parquet_adapts_and_refuses_bad_input_in_one_line() {
         );
     }
 }
+
+#[derive(serde::Deserialize)]
+struct CvtArchive {
+    bins: Vec<usize>,
+    centroids: Vec<Vec<f64>>,
+    elites: Vec<Elite>,
+}
+
+#[test]
+fn a_cvt_map_stores_its_centroids_places_each_elite_at_the_nearest_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = tiny_map();
+    {
+        let q = cfg.qd.as_mut().unwrap();
+        q.archive = scope::config::QdArchive::Cvt;
+        q.cells = Some(12);
+        q.samples = Some(600);
+    }
+    let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
+    run(&cfg, &one, 1);
+    let a: CvtArchive =
+        serde_json::from_slice(&fs::read(one.join("archive.json")).unwrap()).unwrap();
+    assert!(a.bins.is_empty());
+    assert_eq!(a.centroids.len(), 12);
+    assert!(!a.elites.is_empty());
+    for c in &a.centroids {
+        assert_eq!(c.len(), 6);
+        assert!(c.iter().all(|v| (0.0..=1.0).contains(v)), "{c:?}");
+    }
+    // The elite's cell is its descriptor's nearest centroid (naive scan).
+    for e in &a.elites {
+        let d2 = |c: &Vec<f64>| -> f64 {
+            c.iter()
+                .zip(&e.descriptor)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum()
+        };
+        let best = a.centroids.iter().map(d2).fold(f64::INFINITY, f64::min);
+        assert_eq!(d2(&a.centroids[e.cell]), best, "cell {}", e.cell);
+    }
+    // Another thread count: the same centroids and map, byte for byte.
+    run(&cfg, &two, 2);
+    for f in ["archive.json", "qd.csv", "best.json"] {
+        assert_eq!(
+            fs::read(one.join(f)).unwrap(),
+            fs::read(two.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // Cells are named by index only.
+    let map = scope::adapt::GaitMap::read(&one).unwrap();
+    assert_eq!(map.cells(), 12);
+    assert!(
+        map.cell_index("0,1,0,1,0,1")
+            .unwrap_err()
+            .contains("no bins")
+    );
+    assert!(map.cell_index("12").is_err());
+    // The parquet table has no bin columns and carries the centroids.
+    let p = scope::map_table::convert_run(&one).unwrap().unwrap();
+    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+        fs::File::open(&p).unwrap(),
+    )
+    .unwrap();
+    let kv = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .clone();
+    let centroids = kv.iter().find(|k| k.key == "centroids").unwrap();
+    let back: Vec<Vec<f64>> = serde_json::from_str(centroids.value.as_deref().unwrap()).unwrap();
+    assert_eq!(back, a.centroids);
+    let names: Vec<String> = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with("bin_")), "{names:?}");
+    assert_eq!(names.len(), 1 + 6 + 2);
+}
+
+#[test]
+fn cvt_options_on_a_grid_or_out_of_range_are_one_line_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: Vec<(&str, Edit)> = vec![
+        (
+            "qd.cells",
+            Box::new(|c| c.qd.as_mut().unwrap().cells = Some(10)),
+        ),
+        (
+            "qd.samples",
+            Box::new(|c| {
+                let q = c.qd.as_mut().unwrap();
+                q.archive = scope::config::QdArchive::Cvt;
+                q.cells = Some(100);
+                q.samples = Some(50);
+            }),
+        ),
+        (
+            "qd.cells",
+            Box::new(|c| {
+                let q = c.qd.as_mut().unwrap();
+                q.archive = scope::config::QdArchive::Cvt;
+                q.cells = Some(0);
+            }),
+        ),
+    ];
+    for (i, (field, edit)) in cases.iter().enumerate() {
+        let mut cfg = tiny_map();
+        edit(&mut cfg);
+        let dir = tmp.path().join(format!("bad-{i}"));
+        let err = evolve::run(&cfg, &dir, RunOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field), "{field}: {err}");
+        assert!(!err.contains('\n'), "{err}");
+        assert!(
+            !dir.join("evaluations.csv").exists(),
+            "{field}: wrote a run"
+        );
+    }
+}

@@ -37,9 +37,13 @@ pub struct Args {
     /// Samples per generation λ (default: the algorithm's own).
     #[arg(long, allow_negative_numbers = true)]
     popsize: Option<i64>,
-    /// map-elites: the grid, bins per descriptor dimension, e.g. 100x100.
+    /// map-elites: the grid, bins per descriptor dimension, e.g. 100x100; or a CVT of K
+    /// centroids, cvt:K (e.g. cvt:1000).
     #[arg(long, default_value = "100x100")]
     archive: String,
+    /// map-elites with --archive cvt:K: the uniform samples its k-means clusters.
+    #[arg(long, default_value_t = 20_000, allow_negative_numbers = true)]
+    cvt_samples: i64,
     /// map-elites: iso-line or gaussian.
     #[arg(long, default_value = "iso-line")]
     emitter: String,
@@ -124,19 +128,39 @@ fn map_elites(a: Args) -> anyhow::Result<()> {
             a.evals
         );
     }
-    let bins = a
-        .archive
-        .split('x')
-        .map(|b| b.trim().parse::<usize>())
-        .collect::<Result<Vec<_>, _>>()
-        .ok()
-        .filter(|b| b.len() == 2)
-        .ok_or_else(|| {
-            anyhow::anyhow!(
-                "--archive = {:?}: must be two bin counts AxB (the arm's descriptor is 2-D), e.g. 100x100",
-                a.archive
-            )
-        })?;
+    let (bins, cvt) = match a.archive.strip_prefix("cvt:") {
+        Some(k) => {
+            let cells = k.trim().parse::<usize>().ok().filter(|&k| k >= 1).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--archive = {:?}: cvt:K needs a whole number of centroids K >= 1, e.g. cvt:1000",
+                    a.archive
+                )
+            })?;
+            let samples = usize::try_from(a.cvt_samples).map_err(|_| {
+                anyhow::anyhow!(
+                    "--cvt-samples = {}: must be >= --archive's K",
+                    a.cvt_samples
+                )
+            })?;
+            (vec![], Some(scope_evo::CvtConfig { cells, samples }))
+        }
+        None => {
+            let bins = a
+                .archive
+                .split('x')
+                .map(|b| b.trim().parse::<usize>())
+                .collect::<Result<Vec<_>, _>>()
+                .ok()
+                .filter(|b| b.len() == 2)
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "--archive = {:?}: must be two bin counts AxB (the arm's descriptor is 2-D), e.g. 100x100, or cvt:K",
+                        a.archive
+                    )
+                })?;
+            (bins, None)
+        }
+    };
     let emitter = match a.emitter.as_str() {
         "iso-line" => Emitter::IsoLine {
             iso_sigma: a.iso_sigma,
@@ -154,6 +178,7 @@ fn map_elites(a: Args) -> anyhow::Result<()> {
         x0: 0.0,
         bounds: Some([-PI, PI]),
         qd_offset: -PI * PI,
+        cvt,
     };
     let mut me = MapElites::new(cfg, a.dim as usize, a.seed)?;
     while me.evaluations() < a.evals as u64 {

@@ -269,13 +269,39 @@ pub fn write_plots(tree: &RunTree, qd: &mut QdReport, out: &Path, warnings: &mut
             ));
             continue;
         };
-        let ((w, h), block) = nested_size(&archive.bins);
-        let mut values = vec![None; w * h];
-        for e in &archive.elites {
-            let (x, y) = nested_xy(&archive.bins, e.cell);
-            values[y * w + x] = Some(e.fitness);
+        // A CVT is drawn on a grid too: each cell at the grid cell of its centroid, the best
+        // elite where two centroids share one (about 4 grid cells per CVT cell).
+        let (bins, cells_of): (Vec<usize>, Vec<usize>) = if archive.is_cvt() {
+            let d = archive.ranges.len().max(1);
+            let b = ((4.0 * archive.cells() as f64).powf(1.0 / d as f64).round() as usize)
+                .clamp(2, 200);
+            let bins = vec![b; d];
+            match scope_evo::Archive::grid(bins.clone(), archive.ranges.clone()) {
+                Ok(g) => {
+                    let at = archive
+                        .elites
+                        .iter()
+                        .map(|e| archive.centroids.get(e.cell).map_or(0, |c| g.cell_of(c)))
+                        .collect();
+                    (bins, at)
+                }
+                Err(e) => {
+                    warnings.push(format!("{file} not written: {e}"));
+                    continue;
+                }
+            }
+        } else {
+            let at = archive.elites.iter().map(|e| e.cell).collect();
+            (archive.bins.clone(), at)
+        };
+        let ((w, h), block) = nested_size(&bins);
+        let mut values: Vec<Option<f64>> = vec![None; w * h];
+        for (e, &cell) in archive.elites.iter().zip(&cells_of) {
+            let (x, y) = nested_xy(&bins, cell);
+            let v = &mut values[y * w + x];
+            *v = Some(v.map_or(e.fitness, |f: f64| f.max(e.fitness)));
         }
-        let cells: usize = archive.bins.iter().product();
+        let cells = archive.cells();
         a.cells = Some((cells, archive.elites.len()));
         let nest = |odd: usize| {
             archive
@@ -296,9 +322,10 @@ pub fn write_plots(tree: &RunTree, qd: &mut QdReport, out: &Path, warnings: &mut
             y_label: format!("duty factor of {}", nest(1)),
         };
         let title = format!(
-            "{}: run {best}'s map, {} of {cells} cells ({:.1}%)",
+            "{}: run {best}'s map, {} of {cells} {}cells ({:.1}%)",
             a.name,
             archive.elites.len(),
+            if archive.is_cvt() { "CVT " } else { "" },
             100.0 * archive.elites.len() as f64 / cells as f64
         );
         match plots::write_map_png(&out.join(&file), &title, &map) {
