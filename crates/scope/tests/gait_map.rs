@@ -174,6 +174,28 @@ fn bad_map_configs_are_one_line_errors_naming_the_field() {
             "qd.bounds",
             Box::new(|c| c.qd.as_mut().unwrap().bounds = [1.0, -1.0]),
         ),
+        // A CVT's options on a grid, or out of range.
+        (
+            "qd.cells",
+            Box::new(|c| c.qd.as_mut().unwrap().cells = Some(10)),
+        ),
+        (
+            "qd.samples",
+            Box::new(|c| {
+                let q = c.qd.as_mut().unwrap();
+                q.archive = scope::config::QdArchive::Cvt;
+                q.cells = Some(100);
+                q.samples = Some(50);
+            }),
+        ),
+        (
+            "qd.cells",
+            Box::new(|c| {
+                let q = c.qd.as_mut().unwrap();
+                q.archive = scope::config::QdArchive::Cvt;
+                q.cells = Some(0);
+            }),
+        ),
     ];
     for (i, (field, edit)) in cases.iter().enumerate() {
         let mut cfg = tiny_map();
@@ -530,46 +552,4 @@ fn a_cvt_map_stores_its_centroids_places_each_elite_at_the_nearest_and_resumes()
         .collect();
     assert!(names.iter().all(|n| !n.starts_with("bin_")), "{names:?}");
     assert_eq!(names.len(), 1 + 6 + 2);
-}
-
-#[test]
-fn cvt_options_on_a_grid_or_out_of_range_are_one_line_errors() {
-    let tmp = tempfile::tempdir().unwrap();
-    let cases: Vec<(&str, Edit)> = vec![
-        (
-            "qd.cells",
-            Box::new(|c| c.qd.as_mut().unwrap().cells = Some(10)),
-        ),
-        (
-            "qd.samples",
-            Box::new(|c| {
-                let q = c.qd.as_mut().unwrap();
-                q.archive = scope::config::QdArchive::Cvt;
-                q.cells = Some(100);
-                q.samples = Some(50);
-            }),
-        ),
-        (
-            "qd.cells",
-            Box::new(|c| {
-                let q = c.qd.as_mut().unwrap();
-                q.archive = scope::config::QdArchive::Cvt;
-                q.cells = Some(0);
-            }),
-        ),
-    ];
-    for (i, (field, edit)) in cases.iter().enumerate() {
-        let mut cfg = tiny_map();
-        edit(&mut cfg);
-        let dir = tmp.path().join(format!("bad-{i}"));
-        let err = evolve::run(&cfg, &dir, RunOptions::default())
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains(field), "{field}: {err}");
-        assert!(!err.contains('\n'), "{err}");
-        assert!(
-            !dir.join("evaluations.csv").exists(),
-            "{field}: wrote a run"
-        );
-    }
 }
