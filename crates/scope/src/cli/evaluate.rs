@@ -11,7 +11,7 @@ use scope::robustness::{self, Plan, RunOptions, Subject, Suite};
 use scope::robustness_report as rr;
 
 /// The suites built into the binary (`--suite NAME`), the files of `suites/`.
-pub const BUILTIN_SUITES: [(&str, &str); 2] = [
+pub const BUILTIN_SUITES: [(&str, &str); 3] = [
     (
         "robustness",
         include_str!("../../../../suites/robustness.toml"),
@@ -19,6 +19,10 @@ pub const BUILTIN_SUITES: [(&str, &str); 2] = [
     (
         "terrain-grid",
         include_str!("../../../../suites/terrain-grid.toml"),
+    ),
+    (
+        "terrain-grid-oneway",
+        include_str!("../../../../suites/terrain-grid-oneway.toml"),
     ),
 ];
 
@@ -223,4 +227,63 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out("report.md").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scope::config::Config;
+    use scope_sim::Terrain;
+
+    /// Each built-in grid condition `KIND-L` and the terrain its overlay gives a default genome.
+    fn grid(name: &str) -> Vec<(String, u32, Terrain)> {
+        let s = read_suite(name).unwrap();
+        let base = Config::default();
+        s.conditions
+            .iter()
+            .filter(|c| c.name != "flat")
+            .map(|c| {
+                let (kind, level) = c.name.rsplit_once('-').unwrap();
+                let cfg = s.condition_config(&base, c).unwrap();
+                (kind.to_string(), level.parse().unwrap(), cfg.sim.terrain)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_terrain_grid_is_the_level_table_of_sim_randomize() {
+        let g = grid("terrain-grid");
+        assert_eq!(g.len(), 45);
+        for (kind, level, terrain) in g {
+            // The same kind names and sizes as `sim.randomize.terrain_kinds`: slopes and steps
+            // are pyramids, uphill or downhill whichever way a gait walks.
+            assert_eq!(
+                terrain,
+                Terrain::at_level(&kind, level).unwrap(),
+                "{kind}-{level}"
+            );
+            assert_eq!(terrain.is_pyramid(), kind != "rough", "{kind}-{level}");
+        }
+    }
+
+    #[test]
+    fn the_oneway_grid_keeps_the_studys_one_way_slopes_and_steps() {
+        let g = grid("terrain-grid-oneway");
+        assert_eq!(g.len(), 45);
+        for (kind, level, terrain) in g {
+            let l = level as f64;
+            let sign = if kind.ends_with("-down") { -1.0 } else { 1.0 };
+            let want = match kind.as_str() {
+                "rough" => Terrain::at_level("rough", level).unwrap(),
+                "slope-up" | "slope-down" => Terrain::Slope {
+                    degrees: sign * 2.0 * l,
+                },
+                _ => Terrain::Steps {
+                    height_m: sign * 0.04 * l,
+                    depth_m: 1.0,
+                },
+            };
+            assert_eq!(terrain, want, "{kind}-{level}");
+        }
+    }
 }
