@@ -144,6 +144,9 @@ pub struct Simulator {
     condition_rng: ChaCha8Rng,
     /// The heading (rad) of the push in progress.
     push_heading: f64,
+    /// This control step's push on the torso, for the trace: the horizontal force (N) and the
+    /// velocity kick (m/s), each (x, y), zero when none.
+    push_now: ([f64; 2], [f64; 2]),
     /// The angles the locked motors (`sim.damage`) hold during this trial.
     lock_angles: Vec<f64>,
     /// `sim.latency_steps`: the last `latency_steps + 1` readings (sensor clock, angles).
@@ -301,6 +304,7 @@ impl Simulator {
             sensor_rng: default_noise_rng(),
             condition_rng: default_noise_rng(),
             push_heading: 0.0,
+            push_now: ([0.0; 2], [0.0; 2]),
             lock_angles: Vec::new(),
             delayed: std::collections::VecDeque::new(),
             stepping: None,
@@ -916,6 +920,7 @@ impl Simulator {
                 });
             }
         }
+        self.push_now = ([0.0; 2], [0.0; 2]);
         if self.cfg.push.is_some() {
             self.push(step as f64 * cdt);
         }
@@ -1004,13 +1009,15 @@ impl Simulator {
         match (step, p.force_n, p.velocity_m_s) {
             (PushStep::None, ..) => self.data.xfrc_applied_mut()[torso] = [0.0; 6],
             (_, Some(f), _) => {
-                self.data.xfrc_applied_mut()[torso] = [f * c, f * s, 0.0, 0.0, 0.0, 0.0]
+                self.data.xfrc_applied_mut()[torso] = [f * c, f * s, 0.0, 0.0, 0.0, 0.0];
+                self.push_now.0 = [f * c, f * s];
             }
             (PushStep::Start, None, Some(v)) => {
                 let d = self.lay.root_dof;
                 let qvel = self.data.qvel_mut();
                 qvel[d] += v * c;
                 qvel[d + 1] += v * s;
+                self.push_now.1 = [v * c, v * s];
             }
             _ => {}
         }
@@ -1086,6 +1093,8 @@ impl Simulator {
             contact,
             distance_m,
             params: self.params.clone(),
+            push_n: self.push_now.0,
+            kick_m_s: self.push_now.1,
         }
     }
 

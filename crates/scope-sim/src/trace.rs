@@ -30,6 +30,12 @@ pub struct TraceRow {
     pub distance_m: f64,
     /// The gait parameters in force (3 per motor).
     pub params: Vec<f64>,
+    /// The horizontal force `sim.push` applies to the torso during this step, (x, y) in N
+    /// (zero when none).
+    pub push_n: [f64; 2],
+    /// The velocity kick `sim.push.velocity_m_s` gave the torso at the start of this step,
+    /// (x, y) in m/s (zero on every other step).
+    pub kick_m_s: [f64; 2],
 }
 
 /// A trace read back from CSV: the robot's shape (from the header) and the rows.
@@ -76,7 +82,8 @@ pub enum TraceError {
 /// The trace's CSV header for a robot (docs/design.md): `trial, step, t_s, body_x, body_y,
 /// body_z, body_qw, body_qx, body_qy, body_qz`, `q_<motor>` per motor, then per leg
 /// `<leg>_<role>_{x,y,z}` per joint and `<leg>_foot_{x,y,z}`, then `<leg>_contact` per leg,
-/// `distance_m`, and `p0 …` (3 per motor).
+/// `distance_m`, `p0 …` (3 per motor), and the push of the step: `push_x_n, push_y_n,
+/// kick_x_m_s, kick_y_m_s`.
 pub fn trace_header(robot: &RobotLayout) -> Vec<String> {
     header(&robot.legs, &robot.roles, &robot.actuators)
 }
@@ -100,8 +107,12 @@ fn header(legs: &[String], roles: &[String], motors: &[String]) -> Vec<String> {
     h.extend(legs.iter().map(|l| format!("{l}_contact")));
     h.push("distance_m".into());
     h.extend((0..3 * motors.len()).map(|k| format!("p{k}")));
+    h.extend(PUSH_COLUMNS.map(String::from));
     h
 }
+
+/// The push columns that end a trace row.
+const PUSH_COLUMNS: [&str; 4] = ["push_x_n", "push_y_n", "kick_x_m_s", "kick_y_m_s"];
 
 /// Writes `rows` of `robot` with the header. Floats are written in Rust's shortest round-trip
 /// form, so [`read_trace_csv`] gives back the same numbers.
@@ -133,6 +144,7 @@ pub fn write_trace_csv<W: Write>(
         );
         rec.push(r.distance_m.to_string());
         rec.extend(r.params.iter().map(f64::to_string));
+        rec.extend(r.push_n.iter().chain(&r.kick_m_s).map(f64::to_string));
         wr.write_record(&rec)?;
     }
     wr.flush().map_err(csv::Error::from)?;
@@ -232,6 +244,7 @@ pub fn read_trace_csv<R: Read>(r: R) -> Result<Trace, TraceError> {
         let contact = take(l)?;
         let dist = take(1)?;
         let params = take(3 * m)?;
+        let push = take(PUSH_COLUMNS.len())?;
         rows.push(TraceRow {
             trial: int(0)?,
             step: int(1)? as usize,
@@ -243,6 +256,8 @@ pub fn read_trace_csv<R: Read>(r: R) -> Result<Trace, TraceError> {
             contact: contact.iter().map(|&c| c != 0.0).collect(),
             distance_m: dist[0],
             params,
+            push_n: [push[0], push[1]],
+            kick_m_s: [push[2], push[3]],
         });
     }
     Ok(Trace {
@@ -284,7 +299,7 @@ mod tests {
     #[test]
     fn header_matches_the_design() {
         let h = trace_header(&mantis());
-        assert_eq!(h.len(), 10 + 18 + 72 + 6 + 1 + 54);
+        assert_eq!(h.len(), 10 + 18 + 72 + 6 + 1 + 54 + 4);
         assert_eq!(h[10], "q_RPC");
         assert_eq!(h[27], "q_LAT");
         assert_eq!(h[28], "RP_coxa_x");
@@ -294,6 +309,10 @@ mod tests {
         assert_eq!(h[106], "distance_m");
         assert_eq!(h[107], "p0");
         assert_eq!(h[160], "p53");
+        assert_eq!(
+            h[161..],
+            ["push_x_n", "push_y_n", "kick_x_m_s", "kick_y_m_s"]
+        );
     }
 
     fn row(motors: usize, points: usize, legs: usize) -> TraceRow {
@@ -308,6 +327,8 @@ mod tests {
             contact: (0..legs).map(|l| l % 2 == 0).collect(),
             distance_m: 2.0_f64.sqrt(),
             params: (0..3 * motors).map(|i| (i as f64).sin()).collect(),
+            push_n: [100.0 * 0.6, -80.0],
+            kick_m_s: [0.0, 1.0 / 7.0],
         }
     }
 

@@ -509,6 +509,8 @@ mod tests {
             contact: vec![false; LEGS],
             distance_m: 0.0,
             params: vec![0.0; 54],
+            push_n: [0.0; 2],
+            kick_m_s: [0.0; 2],
         }
     }
 

@@ -126,6 +126,17 @@ pub struct ParamSet {
     pub p: Vec<f64>,
 }
 
+/// A push on the torso in one frame (`sim.push`): drawn as an arrow into the body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PushMark {
+    /// The frame (trace row) it acts in.
+    pub frame: usize,
+    /// Horizontal force (x, y), N (zero for a kick; 0.1 N).
+    pub force_n: [f64; 2],
+    /// Velocity kick (x, y), m/s (zero for a force; 1 mm/s).
+    pub kick_m_s: [f64; 2],
+}
+
 /// The data embedded in the page (schema [`FORMAT`]); see the module docs for units and rounding.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplayData {
@@ -170,6 +181,10 @@ pub struct ReplayData {
     /// Legs that are missing (`sim.damage`, kind `missing`), by index: not drawn.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub missing_legs: Vec<usize>,
+    /// The frames in which a push acts (absent without `sim.push`, so other pages are as
+    /// before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pushes: Vec<PushMark>,
 }
 
 /// The ground's heights on a regular grid around the recorded path (for drawing).
@@ -286,6 +301,7 @@ pub fn replay_data(
             .filter(|d| d.kind == scope_sim::DamageKind::Missing)
             .filter_map(|d| robot.legs.iter().position(|l| *l == d.leg))
             .collect(),
+        pushes: Vec::new(),
     };
     for (i, row) in trace.iter().enumerate() {
         let new_trial = d.trials.last().is_none_or(|t| t.trial != row.trial);
@@ -326,6 +342,13 @@ pub fn replay_data(
             .collect();
         if d.params.last().is_none_or(|last| last.p != p) {
             d.params.push(ParamSet { frame: i, p });
+        }
+        if row.push_n != [0.0; 2] || row.kick_m_s != [0.0; 2] {
+            d.pushes.push(PushMark {
+                frame: i,
+                force_n: row.push_n.map(|f| round_to(f, 1)),
+                kick_m_s: row.kick_m_s.map(|v| round_to(v, 3)),
+            });
         }
     }
     for (span, res) in d.trials.iter_mut().zip(&meta.results) {
@@ -453,6 +476,11 @@ fn check_finite(trace: &[TraceRow], robot: &RobotLayout) -> Result<(), ReplayErr
         }
         if let Some(k) = row.params.iter().position(|x| !x.is_finite()) {
             return Err(bad(format!("p{k}")));
+        }
+        let push = row.push_n.iter().chain(&row.kick_m_s);
+        if let Some(k) = push.clone().position(|x| !x.is_finite()) {
+            let cols = ["push_x_n", "push_y_n", "kick_x_m_s", "kick_y_m_s"];
+            return Err(bad(cols[k].to_owned()));
         }
     }
     Ok(())

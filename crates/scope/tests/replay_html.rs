@@ -350,3 +350,58 @@ fn missing_legs_are_listed_for_the_page_to_leave_out() {
     assert!(plain.missing_legs.is_empty());
     assert!(html.contains("MISSING.has(leg)"));
 }
+
+#[test]
+fn pushes_are_marked_in_the_frames_they_act_in() {
+    use scope_sim::{Push, PushDirection};
+    let pushed = |force_n, velocity_m_s| {
+        let sim = SimConfig {
+            push: Some(Push {
+                force_n,
+                velocity_m_s,
+                duration_s: 0.2,
+                first_s: 5.0,
+                every_s: Some(5.0),
+                direction: PushDirection::Degrees(90.0),
+            }),
+            ..SimConfig::default()
+        };
+        let rec = replay::record(&sim, &mut tripod_gait(), 1).unwrap();
+        let html = replay::render_html(&rec.trace, &rec.robot, &meta(&rec)).unwrap();
+        (rec, replay::extract_data(&html).unwrap())
+    };
+    let dt = SimConfig::default().control_dt_s;
+    // A 100 N push along +y for 0.2 s every 5 s: ⌈0.2 / dt⌉ = 7 frames from the first control
+    // step at or after 5 s and 10 s, and the one step that starts at 15 s.
+    let (rec, d) = pushed(Some(100.0), None);
+    let frames: Vec<usize> = d.pushes.iter().map(|m| m.frame).collect();
+    let first = (5.0 / dt).ceil() as usize;
+    let second = (10.0 / dt).ceil() as usize;
+    let mut want: Vec<usize> = (first..first + 7).chain(second..second + 7).collect();
+    want.extend(((15.0 / dt).ceil() as usize..rec.trace.len()).take(7));
+    assert_eq!(frames, want);
+    for m in &d.pushes {
+        assert_eq!((m.force_n, m.kick_m_s), ([0.0, 100.0], [0.0, 0.0]), "{m:?}");
+        assert_eq!(rec.trace[m.frame].push_n[1], 100.0);
+    }
+    // The trace rows between pushes carry no force.
+    assert!(
+        rec.trace[first + 7..second]
+            .iter()
+            .all(|r| r.push_n == [0.0; 2])
+    );
+    // A 0.5 m/s kick is one frame per push, as a velocity.
+    let (_, d) = pushed(None, Some(0.5));
+    assert_eq!(d.pushes.len(), 3, "{:?}", d.pushes);
+    assert!(
+        d.pushes
+            .iter()
+            .all(|m| m.kick_m_s == [0.0, 0.5] && m.force_n == [0.0; 2])
+    );
+    // Without sim.push the page has no push data at all (pages of other runs are unchanged).
+    let rec = tripod(1);
+    let html = replay::render_html(&rec.trace, &rec.robot, &meta(&rec)).unwrap();
+    assert!(replay::extract_data(&html).unwrap().pushes.is_empty());
+    assert!(!html.contains("\"pushes\""));
+    assert!(html.contains("drawPush(frame)"));
+}

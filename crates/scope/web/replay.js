@@ -374,6 +374,40 @@
     }
   }
 
+  // Pushes (sim.push): the frames a push acts in, drawn as an orange arrow into the torso along
+  // the push's direction, with its size. A kick lasts one frame, so it is shown for 0.5 s.
+  const PUSH_AT = new Map();
+  for (const m of D.pushes || []) {
+    const kick = m.kick_m_s[0] !== 0 || m.kick_m_s[1] !== 0;
+    const v = kick ? m.kick_m_s : m.force_n;
+    const label = kick ? `kick ${Math.hypot(v[0], v[1]).toFixed(2)} m/s` : `push ${Math.hypot(v[0], v[1]).toFixed(0)} N`;
+    const frames = kick ? Math.max(1, Math.round(0.5 / nominalDt)) : 1;
+    for (let k = 0; k < frames && m.frame + k < N; k++) {
+      if (k > 0 && trialOf[m.frame + k] !== trialOf[m.frame]) break;
+      PUSH_AT.set(m.frame + k, { v, label });
+    }
+  }
+  function drawPush(frame) {
+    const push = PUSH_AT.get(frame);
+    if (!push) return;
+    const p = bodyPos(frame);
+    const len = Math.hypot(push.v[0], push.v[1]);
+    const u = [push.v[0] / len, push.v[1] / len];
+    const r = 0.6 * D.body_size_m[0], L = 1.2; // the arrow ends at the body's edge, 1.2 m long
+    const at = (d) => project([p[0] - u[0] * d, p[1] - u[1] * d, p[2]]);
+    const tip = at(r), tail = at(r + L);
+    const w1 = project([p[0] - u[0] * (r + 0.3) - u[1] * 0.15, p[1] - u[1] * (r + 0.3) + u[0] * 0.15, p[2]]);
+    const w2 = project([p[0] - u[0] * (r + 0.3) + u[1] * 0.15, p[1] - u[1] * (r + 0.3) - u[0] * 0.15, p[2]]);
+    if (!tip || !tail || !w1 || !w2) return;
+    ctx.strokeStyle = "rgba(230,120,20,0.95)";
+    ctx.fillStyle = "rgba(230,120,20,0.95)";
+    ctx.lineWidth = 4;
+    ctx.beginPath(); ctx.moveTo(tail[0], tail[1]); ctx.lineTo(tip[0], tip[1]); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(tip[0], tip[1]); ctx.lineTo(w1[0], w1[1]); ctx.lineTo(w2[0], w2[1]); ctx.closePath(); ctx.fill();
+    ctx.font = "bold 13px system-ui, sans-serif";
+    ctx.fillText(push.label, tail[0] + 6, tail[1] - 6);
+  }
+
   function render(wallS) {
     const w = canvas.width, h = canvas.height;
     ctx.fillStyle = "#e6ebf1"; // flat: cheap to draw and keeps screenshots small
@@ -391,6 +425,7 @@
     drawTrails(frame);
     drawContactMarks(frame);
     drawRobot(frame, corners);
+    drawPush(frame);
   }
 
   // ---- panel ----
