@@ -136,6 +136,7 @@ impl Suite {
             source_name: source_name.into(),
             message,
         };
+        check_condition_keys(text).map_err(invalid)?;
         let mut s: Suite = toml::from_str(text)
             .map_err(|e| invalid(e.message().split_whitespace().collect::<Vec<_>>().join(" ")))?;
         s.source_name = source_name.into();
@@ -223,6 +224,35 @@ impl Suite {
         })?;
         Ok(cfg)
     }
+}
+
+/// The keys a `[[condition]]` may have.
+const CONDITION_KEYS: [&str; 4] = ["name", "sim", "source", "description"];
+
+/// An unknown key in a `[[condition]]`, named with its condition (serde's own message names
+/// only the key, which in a suite of 46 conditions does not say where it is).
+fn check_condition_keys(text: &str) -> Result<(), String> {
+    // A text that does not parse is left to serde, whose message has the syntax error.
+    let Ok(t) = text.parse::<toml::Table>() else {
+        return Ok(());
+    };
+    let Some(toml::Value::Array(conds)) = t.get("condition") else {
+        return Ok(());
+    };
+    for (k, c) in conds.iter().enumerate() {
+        let Some(c) = c.as_table() else { continue };
+        if let Some(key) = c.keys().find(|key| !CONDITION_KEYS.contains(&key.as_str())) {
+            let which = match c.get("name").and_then(|n| n.as_str()) {
+                Some(n) => format!("condition {n:?}"),
+                None => format!("condition {} (no name)", k + 1),
+            };
+            return Err(format!(
+                "{which}: unknown field `{key}` (allowed: {})",
+                CONDITION_KEYS.join(", ")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Whether `name` matches `pattern`, in which `*` stands for any run of characters.
@@ -364,6 +394,17 @@ sim = { damage = [ { leg = "RM", kind = "missing" } ] }
         let m = e(&OK.replace("force_n = 100", "forse_n = 100"));
         assert!(
             m.contains("condition \"push-100n\"") && m.contains("forse_n"),
+            "{m}"
+        );
+        let m = e(&OK.replace("sim = { damage", "simm = { damage"));
+        assert!(
+            m.contains("condition \"rm-missing\": unknown field `simm`")
+                && m.contains("allowed: name, sim, source, description"),
+            "{m}"
+        );
+        let m = e(&OK.replace("name = \"flat\"", "nme = \"flat\""));
+        assert!(
+            m.contains("condition 1 (no name): unknown field `nme`"),
             "{m}"
         );
         let m = e(&OK.replace("name = \"flat\"", "name = \"level\""));
