@@ -470,3 +470,60 @@ fn a_trace_or_a_restore_does_not_change_a_trial_on_any_ground() {
     b.restore(&snap).unwrap();
     assert_eq!(b.run_trial(&mut tripod_gait()), next);
 }
+
+/// `sim.damage` on the quadruped, by its own leg names (docs/robots.md: legs are named by their
+/// foot geoms): a missing leg never touches the ground and changes the trot's distance, an
+/// unpowered and a shortened one change it too, and the Mantis's names are refused with the
+/// quadruped's.
+#[test]
+fn damage_works_on_the_quadruped_by_its_leg_names() {
+    use scope_sim::{Damage, DamageKind};
+    let trot_trial = |damage: Vec<Damage>| {
+        let cfg = SimConfig {
+            damage,
+            ..quadruped(TrialMode::Reset)
+        };
+        let mut s = Simulator::new(&cfg).unwrap();
+        let mut trot = s.robot().named_gait("trot").unwrap();
+        let mut trace = Vec::new();
+        let r = s.run_trial_traced(&mut trot, &mut trace);
+        (r, trace)
+    };
+    let hurt = |leg: &str, kind, fraction| {
+        vec![Damage {
+            leg: leg.into(),
+            kind,
+            fraction,
+        }]
+    };
+    let (base, base_trace) = trot_trial(vec![]);
+    // RF is the quadruped's leg 1.
+    assert!(base_trace.iter().filter(|t| t.contact[1]).count() > 50);
+    let (missing, trace) = trot_trial(hurt("RF", DamageKind::Missing, None));
+    assert_eq!(missing.fault, None, "{missing:?}");
+    assert!(trace.iter().all(|t| !t.contact[1]));
+    // Its duty factor is 0 where the healthy leg's is not (the trot cannot carry a
+    // three-legged quadruped: it tips over, as it does not with four legs).
+    assert_eq!(missing.duty_factor[1], 0.0);
+    assert!(base.duty_factor[1] > 0.1, "{base:?}");
+    assert!(!base.tipped_over && missing.tipped_over, "{missing:?}");
+    assert_ne!(missing.distance_m, base.distance_m);
+    for (kind, fraction) in [
+        (DamageKind::Unpowered, None),
+        (DamageKind::Locked, None),
+        (DamageKind::Shortened, Some(0.5)),
+    ] {
+        let (r, _) = trot_trial(hurt("LH", kind, fraction));
+        assert_eq!(r.fault, None, "{kind:?}: {r:?}");
+        assert_ne!(r.distance_m, base.distance_m, "{kind:?}");
+    }
+    let cfg = SimConfig {
+        damage: hurt("RM", DamageKind::Missing, None),
+        ..quadruped(TrialMode::Reset)
+    };
+    let msg = Simulator::new(&cfg).err().unwrap().to_string();
+    assert!(
+        msg.contains("sim.damage.leg = \"RM\"") && msg.contains("RH, RF, LH, LF"),
+        "{msg}"
+    );
+}
