@@ -54,6 +54,43 @@ class Simulator:
     def joint_angles(self) -> npt.NDArray[np.float64]: ...
     def pose_history(self) -> npt.NDArray[np.float64]: ...
 
+class Env:
+    """One robot stepped one 32 ms control step at a time (the core of `scope.envs.MantisEnv`)."""
+    def __init__(self, config: Config, obs: str = "scope", seed: int = 0) -> None: ...
+    @property
+    def obs_len(self) -> int: ...
+    @property
+    def action_len(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    def reset(self, seed: Optional[int] = None) -> npt.NDArray[np.float64]: ...
+    def step(
+        self, action: npt.NDArray[np.float64]
+    ) -> Tuple[npt.NDArray[np.float64], float, bool, bool, Dict[str, Any]]: ...
+
+class VecEnv:
+    """N robots stepped together on Rust threads, with next-step autoreset."""
+    def __init__(
+        self,
+        config: Config,
+        num_envs: int,
+        obs: str = "scope",
+        seed: int = 0,
+        jobs: Optional[int] = None,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(self, seed: Optional[int] = None) -> npt.NDArray[np.float64]: ...
+    def step(
+        self, actions: npt.NDArray[np.float64]
+    ) -> Tuple[
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        Dict[str, Any],
+    ]: ...
+
 def compress(x: npt.NDArray[np.float64], k1: int, k2: int) -> npt.NDArray[np.float64]: ...
 def evolve_json(
     config: Config, out: str, resume: bool = False, force: bool = False, progress: bool = True

@@ -85,3 +85,33 @@ def test_the_vector_env_steps_each_robot_as_its_single_env_and_autoresets_next_s
     obs2, r2, term2, trunc2, info2 = vec.step(acts[0])
     assert (r2 == 0).all() and info2["autoreset"].all() and not term2.any() and not trunc2.any()
     vec.close()
+
+
+def test_xml_file_loads_a_users_own_robot_file():
+    # The built-in Mantis is assets/mantis.xml: the same file given as a user's own robot walks
+    # the same episode, bit for bit; a missing file is a ValueError naming sim.model.
+    import pathlib
+
+    xml = pathlib.Path(__file__).resolve().parents[2] / "assets" / "mantis.xml"
+    over = {"sim": {"trial_steps": 80}}
+    a = np.random.default_rng(2).uniform(-0.5, 0.5, size=(80, 54))
+    o1, r1, _, _, _ = episode(gym.make("scope/Mantis-v0", overrides=over), 4, a)
+    o2, r2, _, _, _ = episode(gym.make("scope/Mantis-v0", xml_file=str(xml), overrides=over), 4, a)
+    np.testing.assert_array_equal(o1, o2)
+    assert r1 == r2
+    with pytest.raises(ValueError, match="cannot load the robot model .*no-such-robot.xml"):
+        gym.make("scope/Mantis-v0", xml_file=str(xml.with_name("no-such-robot.xml")))
+
+
+def test_an_episode_ends_terminated_not_truncated_when_the_robot_tips_over():
+    # The Mantis weighs 236 kg on feet of friction 12, so it slides only under more than
+    # 12 x 236 kg x g = 28 kN: a 30 kN shove of the torso at 0.5 s throws it over. The episode
+    # then ends with terminated (not truncated), before the trial's last step.
+    over = {"sim": {"push": {"force_n": 30000.0, "duration_s": 0.3, "first_s": 0.5, "direction": 90.0}}}
+    env = gym.make("scope/Mantis-v0", overrides=over)
+    _, _, info, term, trunc = episode(env, 0, np.zeros((470, 54)))
+    assert term and not trunc, info
+    assert info["step"] < 469, info
+    # Without the shove the same episode runs to its truncation.
+    _, _, info, term, trunc = episode(gym.make("scope/Mantis-v0"), 0, np.zeros((470, 54)))
+    assert trunc and not term, info

@@ -175,3 +175,24 @@ def test_evolve_takes_the_run_folders_lock(tmp_path):
         with pytest.raises(ValueError, match="lock|in use|another"):
             scope.evolve(cfg, d, progress=False)
     assert scope.evolve(cfg, d, progress=False)["finished"]
+
+
+def test_the_type_stubs_cover_every_public_name_of_the_extension():
+    # _scope.pyi is written by hand: every public function and class of the compiled module, and
+    # every public attribute of each class, must have a stub (a class added to the extension
+    # without one fails here).
+    import ast
+
+    import scope._scope as ext
+
+    stub = ast.parse((ROOT / "python/scope/_scope.pyi").read_text())
+    top = {n.name: n for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    public = [n for n in dir(ext) if not n.startswith("_")]
+    assert public, "the extension exports nothing?"
+    for name in public:
+        assert name in top, f"scope._scope.{name} has no stub in _scope.pyi"
+        obj = getattr(ext, name)
+        if isinstance(obj, type):
+            members = {m.name for m in top[name].body if isinstance(m, ast.FunctionDef)}
+            for attr in (a for a in dir(obj) if not a.startswith("_")):
+                assert attr in members, f"scope._scope.{name}.{attr} has no stub"

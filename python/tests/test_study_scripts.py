@@ -88,6 +88,36 @@ def test_contrasts_reads_best_so_far_and_gives_the_ratio_of_medians(tmp_path):
     assert abs(best["p"] - 0.05) < 1e-12  # exact, no ties: 1 of the C(6, 3) = 20 splits
 
 
+def test_contrasts_reads_a_map_reports_qd_finals_in_its_measure_order(tmp_path):
+    # Map reports keep each run's final (QD score, coverage, max fitness) under qd.arms; arm
+    # "a" is ahead on QD score in all 3 runs (exact one-sided p = 1/20), level on coverage.
+    stats = {"qd": {"arms": [
+        {"name": "a", "final_values": [[30.0, 40.0, 50.0], [0.1, 0.2, 0.3], [5.0, 6.0, 7.0]]},
+        {"name": "b", "final_values": [[10.0, 20.0, 25.0], [0.1, 0.2, 0.3], [1.0, 2.0, 3.0]]},
+    ]}}
+    path = tmp_path / "stats.json"
+    path.write_text(json.dumps(stats))
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path),
+         "a:greater:b:qd_score", "a:two-sided:b:coverage"],
+        check=True, capture_output=True, text=True, env=env,
+    ).stdout
+    qd, cov = json.loads(out)["contrasts"]
+    assert (qd["measure"], cov["measure"]) == ("qd_score", "coverage")
+    assert (qd["median_a"], qd["median_b"]) == (40.0, 20.0)
+    assert abs(qd["p"] - 0.05) < 1e-12
+    assert cov["median_a"] == cov["median_b"] == 0.2
+    # Equal samples: two-sided p = 1. Holm across the two: 2 x 0.05 for the smaller, 1 for the other.
+    assert cov["p"] == 1.0
+    assert abs(qd["p_holm"] - 0.1) < 1e-12 and cov["p_holm"] == 1.0
+    bad = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path), "a:greater:b:volume"],
+        capture_output=True, text=True, env=env,
+    )
+    assert bad.returncode != 0 and "qd_score" in bad.stderr
+
+
 def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_random(tmp_path):
     # Two arms x 3 maps x 2 conditions. ITE's best distance in map r, condition k is
     # 2 + r + k (arm "a") or 1 + r + k (arm "b"); random's is 0.5 + 0.01 r: per-map means are
