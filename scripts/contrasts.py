@@ -13,7 +13,9 @@ Several stats.json files may be given (every argument ending in .json); an arm f
 than one must have the same per-run values in each.
 
 Each contrast is A:ALT:B, "A is ALT than B" (less, greater or two-sided), on the runs'
-final-generation values; A:ALT:B:best tests their best-so-far values instead. Where both
+final-generation values; A:ALT:B:best tests their best-so-far values instead. For gait maps
+(a report with a `qd` section), A:ALT:B:qd_score, :coverage and :max_fitness test each run's
+final QD score, coverage and best elite. Where both
 samples are positive, `scope stats` also gives the bootstrap CI of the ratio of medians. Numbers come from
 scope itself (its tests compare them with scipy and statsmodels); this script only routes them.
 """
@@ -24,6 +26,9 @@ import sys
 import tempfile
 
 SCOPE = os.environ.get("SCOPE_BIN", "target/release/scope")
+
+
+QD_MEASURES = ("qd_score", "coverage", "max_fitness")
 
 
 def fmt(p):
@@ -67,16 +72,23 @@ def main(argv):
     if not files or not argv:
         sys.exit("usage: contrasts.py STATS.json [STATS.json ...] A:ALT:B [A:ALT:B ...] [--md]")
     # Arms may come from several reports; an arm in two of them must have the same runs.
-    values, source = {"final": {}, "best": {}}, {}
+    values, source = {m: {} for m in ("final", "best", *QD_MEASURES)}, {}
+
+    def put(measure, name, v, path, key):
+        if name in values[measure] and values[measure][name] != v:
+            sys.exit(f"arm {name!r}: {path} and {source[name]} disagree on its {key}")
+        values[measure][name] = v
+        source[name] = path
+
     for path in files:
-        for m in json.load(open(path))["methods"]:
-            name = m["name"]
+        stats = json.load(open(path))
+        for m in stats.get("methods", []):
             for measure, key in (("final", "final_values"), ("best", "best_values")):
-                v = m[key]
-                if name in values[measure] and values[measure][name] != v:
-                    sys.exit(f"arm {name!r}: {path} and {source[name]} disagree on its {key}")
-                values[measure][name] = v
-            source[name] = path
+                put(measure, m["name"], m[key], path, key)
+        # A map report's per-run finals, in the report's MEASURES order.
+        for a in (stats.get("qd") or {}).get("arms", []):
+            for measure, v in zip(QD_MEASURES, a["final_values"]):
+                put(measure, a["name"], v, path, measure)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in argv:
@@ -84,7 +96,7 @@ def main(argv):
             if len(parts) == 3:
                 parts.append("final")
             if len(parts) != 4 or parts[3] not in values:
-                sys.exit(f"contrast {spec!r}: expected A:ALT:B or A:ALT:B:MEASURE (final or best)")
+                sys.exit(f"contrast {spec!r}: expected A:ALT:B or A:ALT:B:MEASURE ({', '.join(values)})")
             a, alt, b, measure = parts
             for arm in (a, b):
                 if arm not in values[measure]:
@@ -93,7 +105,7 @@ def main(argv):
             rows.append({"a": a, "alternative": alt, "b": b, "measure": measure, **r})
     alpha = holm(rows)
     if md:
-        print("| contrast | measure | n | medians (m) | U | p | Holm p | Cliff's δ | A12 | ratio of medians [95% CI] |")
+        print("| contrast | measure | n | medians | U | p | Holm p | Cliff's δ | A12 | ratio of medians [95% CI] |")
         print("|---|---|---|---|---|---|---|---|---|---|")
         for r in rows:
             q = r.get("median_ratio_ci95")
