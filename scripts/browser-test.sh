@@ -4,7 +4,8 @@
 # load with no console error and no network request, draw a non-blank canvas, move the robot when
 # the time scrubber moves, and show at the end of the trial the distance that `scope simulate`
 # reports as the trial's fitness. Two pages: the Mantis's tripod on flat ground, and the
-# quadruped's trot on rough ground (another leg count, and the drawn terrain).
+# quadruped's trot on rough ground (another leg count, and the drawn terrain), and the tripod
+# under sim.push (the push arrows).
 #
 # Self-contained: installs chromium (apt) and playwright-core (npm ci) when missing, builds the
 # debug `scope` binary unless SCOPE_BIN names one. Prints one line per check and a final line
@@ -51,8 +52,8 @@ fi
 [ -x "$SCOPE_BIN" ] || fail_setup "no scope binary at $SCOPE_BIN"
 
 # 4. The pages and the simulator's own fitness for the same trials: the Mantis's tripod on flat
-# ground (the paper's world) and the quadruped's trot on the rough terrain (4 legs, a drawn
-# heightfield).
+# ground (the paper's world), the quadruped's trot on the rough terrain (4 legs, a drawn
+# heightfield), and the tripod pushed every 5 s (the drawn push arrows).
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/scope-browser-XXXXXX")
 trap 'rm -rf "$TMP"' EXIT
 # fitness NAME ARGS...: trials[0].distance_m of `scope simulate ARGS --trials 1`.
@@ -76,7 +77,8 @@ fitness() {
     || fail_setup "no distance_m in the output of scope simulate: $(head -c 300 "$TMP/$name-sim.json")"
 }
 status=0
-for page in "tripod:--gait tripod" "quadruped-rough:--model quadruped --terrain rough --gait trot"; do
+for page in "tripod:--gait tripod" "quadruped-rough:--model quadruped --terrain rough --gait trot" \
+  "tripod-pushed:--gait tripod --config docs/robustness/check-push.toml"; do
   name=${page%%:*}
   # shellcheck disable=SC2206
   args=(${page#*:})

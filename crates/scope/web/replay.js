@@ -374,7 +374,7 @@
     }
   }
 
-  // Pushes (sim.push): the frames a push acts in, drawn as an orange arrow into the torso along
+  // Pushes (sim.push): the frames a push acts in, drawn as a violet arrow into the torso along
   // the push's direction, with its size. A kick lasts one frame, so it is shown for 0.5 s.
   const PUSH_AT = new Map();
   for (const m of D.pushes || []) {
@@ -393,19 +393,27 @@
     const p = bodyPos(frame);
     const len = Math.hypot(push.v[0], push.v[1]);
     const u = [push.v[0] / len, push.v[1] / len];
-    const r = 0.6 * D.body_size_m[0], L = 1.2; // the arrow ends at the body's edge, 1.2 m long
-    const at = (d) => project([p[0] - u[0] * d, p[1] - u[1] * d, p[2]]);
-    const tip = at(r), tail = at(r + L);
-    const w1 = project([p[0] - u[0] * (r + 0.3) - u[1] * 0.15, p[1] - u[1] * (r + 0.3) + u[0] * 0.15, p[2]]);
-    const w2 = project([p[0] - u[0] * (r + 0.3) + u[1] * 0.15, p[1] - u[1] * (r + 0.3) - u[0] * 0.15, p[2]]);
+    // Just above the torso's top, ending at its edge, 1.5 m long, so it shows from any camera.
+    const r = 0.55 * D.body_size_m[0], L = 1.5, z = p[2] + D.body_size_m[2] / 2 + 0.15;
+    const at = (d, side) => project([p[0] - u[0] * d - u[1] * side, p[1] - u[1] * d + u[0] * side, z]);
+    const tip = at(r, 0), tail = at(r + L, 0), w1 = at(r + 0.35, 0.2), w2 = at(r + 0.35, -0.2);
     if (!tip || !tail || !w1 || !w2) return;
-    ctx.strokeStyle = "rgba(230,120,20,0.95)";
-    ctx.fillStyle = "rgba(230,120,20,0.95)";
-    ctx.lineWidth = 4;
+    const colour = "rgba(111,66,193,0.95)"; // violet: unlike the legs, the trail and the heading
+    ctx.lineCap = "round";
+    ctx.strokeStyle = "rgba(255,255,255,0.9)";
+    ctx.lineWidth = 9;
     ctx.beginPath(); ctx.moveTo(tail[0], tail[1]); ctx.lineTo(tip[0], tip[1]); ctx.stroke();
+    ctx.strokeStyle = colour;
+    ctx.lineWidth = 5;
+    ctx.beginPath(); ctx.moveTo(tail[0], tail[1]); ctx.lineTo(tip[0], tip[1]); ctx.stroke();
+    ctx.fillStyle = colour;
     ctx.beginPath(); ctx.moveTo(tip[0], tip[1]); ctx.lineTo(w1[0], w1[1]); ctx.lineTo(w2[0], w2[1]); ctx.closePath(); ctx.fill();
-    ctx.font = "bold 13px system-ui, sans-serif";
-    ctx.fillText(push.label, tail[0] + 6, tail[1] - 6);
+    ctx.font = "bold 14px system-ui, sans-serif";
+    const w = ctx.measureText(push.label).width;
+    ctx.fillStyle = "rgba(255,255,255,0.9)";
+    ctx.fillRect(tail[0] + 6, tail[1] - 22, w + 8, 20);
+    ctx.fillStyle = colour;
+    ctx.fillText(push.label, tail[0] + 10, tail[1] - 7);
   }
 
   function render(wallS) {
