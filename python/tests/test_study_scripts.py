@@ -68,19 +68,23 @@ def test_retained_aggregates_and_the_exact_one_sided_p(tmp_path):
     assert abs(perturb["p_holm"] - 0.1) < 1e-12
 
 
+def contrasts(tmp_path, stats, *specs, check=True):
+    """scripts/contrasts.py over a stats.json holding `stats`: the completed process."""
+    path = tmp_path / "stats.json"
+    path.write_text(json.dumps(stats))
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path), *specs],
+        check=check, capture_output=True, text=True, env=env,
+    )
+
+
 def test_contrasts_reads_best_so_far_and_gives_the_ratio_of_medians(tmp_path):
     stats = {"methods": [
         {"name": "a", "final_values": [1.0, 2.0, 3.0], "best_values": [4.0, 6.0, 8.0]},
         {"name": "b", "final_values": [1.0, 2.0, 3.0], "best_values": [2.0, 3.0, 3.5]},
     ]}
-    path = tmp_path / "stats.json"
-    path.write_text(json.dumps(stats))
-    env = dict(os.environ, SCOPE_BIN=scope_bin())
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path),
-         "a:greater:b:best", "a:two-sided:b"],
-        check=True, capture_output=True, text=True, env=env,
-    ).stdout
+    out = contrasts(tmp_path, stats, "a:greater:b:best", "a:two-sided:b").stdout
     best, final = json.loads(out)["contrasts"]
     assert best["measure"] == "best" and final["measure"] == "final"
     assert best["median_ratio_ci95"]["estimate"] == 2.0  # 6 / 3
@@ -95,14 +99,7 @@ def test_contrasts_reads_a_map_reports_qd_finals_in_its_measure_order(tmp_path):
         {"name": "a", "final_values": [[30.0, 40.0, 50.0], [0.1, 0.2, 0.3], [5.0, 6.0, 7.0]]},
         {"name": "b", "final_values": [[10.0, 20.0, 25.0], [0.1, 0.2, 0.3], [1.0, 2.0, 3.0]]},
     ]}}
-    path = tmp_path / "stats.json"
-    path.write_text(json.dumps(stats))
-    env = dict(os.environ, SCOPE_BIN=scope_bin())
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path),
-         "a:greater:b:qd_score", "a:two-sided:b:coverage"],
-        check=True, capture_output=True, text=True, env=env,
-    ).stdout
+    out = contrasts(tmp_path, stats, "a:greater:b:qd_score", "a:two-sided:b:coverage").stdout
     qd, cov = json.loads(out)["contrasts"]
     assert (qd["measure"], cov["measure"]) == ("qd_score", "coverage")
     assert (qd["median_a"], qd["median_b"]) == (40.0, 20.0)
@@ -111,10 +108,7 @@ def test_contrasts_reads_a_map_reports_qd_finals_in_its_measure_order(tmp_path):
     # Equal samples: two-sided p = 1. Holm across the two: 2 x 0.05 for the smaller, 1 for the other.
     assert cov["p"] == 1.0
     assert abs(qd["p_holm"] - 0.1) < 1e-12 and cov["p_holm"] == 1.0
-    bad = subprocess.run(
-        [sys.executable, str(ROOT / "scripts/contrasts.py"), str(path), "a:greater:b:volume"],
-        capture_output=True, text=True, env=env,
-    )
+    bad = contrasts(tmp_path, stats, "a:greater:b:volume", check=False)
     assert bad.returncode != 0 and "qd_score" in bad.stderr
 
 
