@@ -50,6 +50,29 @@ def per_map(out):
     return means, sorted(conds)
 
 
+def per_condition(out):
+    """Secondary (docs/qd.md): {arm: {condition: {measure: median over maps}}}, and how often
+    ITE stopped for each reason ({arm: {stop: count}})."""
+    cells, stops = {}, {}
+    for path in sorted(glob.glob(os.path.join(out, "*", "run-*", "*", "adapt.json"))):
+        cond_dir = os.path.dirname(path)
+        arm = os.path.basename(os.path.dirname(os.path.dirname(cond_dir)))
+        a = json.load(open(path))
+        c = cells.setdefault(arm, {}).setdefault(os.path.basename(cond_dir), {m: [] for m in MEASURES})
+        c["ite"].append(a["best_distance"])
+        c["map_best"].append(a["map_best"]["best_distance"])
+        c["random"].append(a["random"]["best_distance"])
+        if a.get("scratch"):
+            c["scratch"].append(a["scratch"]["best_distance"])
+        c["trials_to_best"].append(a["trials_to_best"])
+        stop = a["stop"] if isinstance(a["stop"], str) else json.dumps(a["stop"], sort_keys=True)
+        stops.setdefault(arm, {}).setdefault(stop, 0)
+        stops[arm][stop] += 1
+    med = {arm: {cond: {m: (statistics.median(v) if v else None) for m, v in c.items()}
+                 for cond, c in sorted(conds.items())} for arm, conds in sorted(cells.items())}
+    return med, stops
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out")
@@ -77,8 +100,10 @@ def main(argv):
         | {"maps": len(means[arm])}
         for arm in sorted(means)
     }
+    by_cond, stops = per_condition(a.out)
     result = {"conditions": conds, "alpha": alpha, "medians_over_maps": summary,
-              "per_map": means, "tests": rows}
+              "per_map": means, "tests": rows, "per_condition_medians": by_cond,
+              "ite_stops": stops}
     if a.json_out:
         with open(a.json_out, "w") as f:
             json.dump(result, f, indent=1)
@@ -99,6 +124,20 @@ def main(argv):
             print(f"| {r['contrast']} | {r['n1']}, {r['n2']} | {r['u']:g} | {fmt(r['p'])} | "
                   f"{fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['a12']:.2f} | "
                   f"{md['estimate']:+.3f} [{md['lo']:+.3f}, {md['hi']:+.3f}] |")
+        print("\nPer condition (secondary; medians over maps; ITE / (a) map's best / (b) random / "
+              "(c) from scratch, m):\n")
+        print("| condition | " + " | ".join(by_cond) + " |")
+        print("|---|" + "---|" * len(by_cond))
+        for cond in conds:
+            cells = []
+            for arm in by_cond:
+                c = by_cond[arm].get(cond)
+                cells.append("–" if c is None else " / ".join(
+                    f2(c[m]) for m in ("ite", "map_best", "random", "scratch")))
+            print(f"| {cond} | " + " | ".join(cells) + " |")
+        print("\nWhy ITE stopped (adaptations): " + "; ".join(
+            f"{arm}: " + ", ".join(f"{k} {n}" for k, n in sorted(st.items()))
+            for arm, st in stops.items()))
     else:
         json.dump(result, sys.stdout, indent=1)
         print()

@@ -128,6 +128,7 @@ def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_rand
                     "map_best": {"best_distance": 0.25},
                     "random": {"best_distance": 0.5 + 0.01 * run},
                     "scratch": {"best_distance": 3.0},
+                    "stop": "reached" if k == 0 else "max-trials",
                 }
                 (d / "adapt.json").write_text(json.dumps(rep))
     env = dict(os.environ, SCOPE_BIN=scope_bin())
@@ -145,6 +146,12 @@ def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_rand
     assert ite_rand["n1"] == 3 and abs(ite_rand["p"] - 1 / comb(6, 3)) < 1e-12
     # Holm across the 3 tests: the smallest p (1/20, two of them) times 3.
     assert abs(ite_rand["p_holm"] - 3 / comb(6, 3)) < 1e-12
+    # Secondary: per condition, the median over maps (a, lm-missing, k = 1: 2 + r + 1 over
+    # r = 0..2), and the stop reasons counted per arm.
+    assert r["per_condition_medians"]["a"]["lm-missing"]["ite"] == 4.0
+    assert r["per_condition_medians"]["a"]["rm-missing"]["ite"] == 3.0
+    assert r["per_condition_medians"]["b"]["lm-missing"]["random"] == 0.51
+    assert r["ite_stops"] == {"a": {"reached": 3, "max-trials": 3}, "b": {"reached": 3, "max-trials": 3}}
     vs = tests["b vs a: ITE"]
     # b's means 1.5, 2.5, 3.5 against a's 2.5, 3.5, 4.5: U = 0 + (0.5) + (1 + 0.5) = 2.
     assert vs["alternative"] == "two-sided" and vs["u"] == 2.0
