@@ -104,6 +104,8 @@ def main(argv):
             r = mann_whitney(tmp, f"{a}-{b}-{measure}", values[measure][a], values[measure][b], alt)
             rows.append({"a": a, "alternative": alt, "b": b, "measure": measure, **r})
     alpha = holm(rows)
+    # Coverage is a share of the cells: two decimals would hide its differences.
+    dec = lambda r: 4 if r["measure"] == "coverage" else 2
     if md:
         print("| contrast | measure | n | medians | U | p | Holm p | Cliff's δ | A12 | ratio of medians [95% CI] |")
         print("|---|---|---|---|---|---|---|---|---|---|")
@@ -112,7 +114,7 @@ def main(argv):
             ratio = f"{q['estimate']:.3f} [{q['lo']:.3f}, {q['hi']:.3f}]" if q else "–"
             print(
                 f"| {r['a']} {'differs from' if r['alternative'] == 'two-sided' else r['alternative'] + ' than'} {r['b']} "
-                f"| {r['measure']} | {r['n1']}, {r['n2']} | {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | {fmt(r['p'])} "
+                f"| {r['measure']} | {r['n1']}, {r['n2']} | {r['median_a']:.{dec(r)}f} vs {r['median_b']:.{dec(r)}f} | {r['u']:g} | {fmt(r['p'])} "
                 f"| {fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['cliffs_delta']:.2f} | {r['a12']:.2f} | {ratio} |"
             )
     else:

@@ -302,9 +302,10 @@ pub fn render_markdown(report: &Report, image: Option<&str>) -> String {
     let _ = writeln!(out, "# SCOPE experiment report\n");
     let _ = writeln!(
         out,
-        "Run tree `{}`, written by scope {}. Fitness = ground-plane distance covered in one 15 s \
-         trial (m). Final-generation fitness of a run = mean of its last generation's two \
-         children; best so far = its best evaluation.\n",
+        "Run tree `{}`, written by scope {}. Fitness = ground-plane distance covered in one \
+         trial (m; the runs' `sim.trial_steps`, 15 s in the paper's protocol). Final-generation \
+         fitness of a run = mean of its last generation's evaluations (the SSGA's two children, \
+         an ES's λ samples, a map's last batch); best so far = its best evaluation.\n",
         report.dir, report.version
     );
 
@@ -374,8 +375,8 @@ pub fn render_markdown(report: &Report, image: Option<&str>) -> String {
         let _ = writeln!(
             out,
             "Mean over runs of the per-generation average fitness (generation 0: the initial \
-             population; generation g ≥ 1: its two children); shaded: 95% CI of that mean \
-             across runs{}. Vector version: [curves.svg](curves.svg).\n",
+             population; generation g ≥ 1: its evaluations, the SSGA's two children); shaded: 95% \
+             CI of that mean across runs{}. Vector version: [curves.svg](curves.svg).\n",
             if report.options.paper_overlay {
                 "; dashed: the paper's mean curves over 500 runs (SCOPE-reference.md §6)"
             } else {

@@ -334,7 +334,7 @@ pub fn write_plots(
             })
             .collect();
         let title = format!("Final-generation fitness vs {c}: difference in medians, 95% CI");
-        let xl = "difference in medians (m per 15 s trial); filled: Holm-adjusted p < alpha";
+        let xl = "difference in medians (m per trial); filled: Holm-adjusted p < alpha";
         match plots::forest_svg(&title, xl, &rows) {
             Ok(svg) => {
                 let p = dir.join("forest.svg");
