@@ -53,11 +53,10 @@ impl GaitMap {
             ),
             source,
         })?;
-        let archive: ArchiveFile =
-            serde_json::from_str(&text).map_err(|e| EvolveError::Checkpoint {
-                path: path.display().to_string(),
-                why: format!("not an archive.json: {e}"),
-            })?;
+        let archive = ArchiveFile::parse(&text).map_err(|why| EvolveError::Checkpoint {
+            path: path.display().to_string(),
+            why,
+        })?;
         if archive.elites.is_empty() {
             return Err(EvolveError::Checkpoint {
                 path: path.display().to_string(),

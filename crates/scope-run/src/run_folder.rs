@@ -154,6 +154,50 @@ impl ArchiveFile {
     pub fn is_cvt(&self) -> bool {
         !self.centroids.is_empty()
     }
+
+    /// Parses an `archive.json` and checks that it is one map: a range per leg, a bin count
+    /// per leg (a grid) or centroids of that many dimensions (a CVT), and every elite in a cell
+    /// of the map, at most one per cell, with a descriptor per leg. The error says what is
+    /// wrong (the readers add the path).
+    pub fn parse(text: &str) -> Result<ArchiveFile, String> {
+        let a: ArchiveFile =
+            serde_json::from_str(text).map_err(|e| format!("not an archive.json: {e}"))?;
+        let d = a.legs.len();
+        if a.ranges.len() != d {
+            return Err(format!("{} ranges for {d} legs", a.ranges.len()));
+        }
+        if a.is_cvt() {
+            if let Some(c) = a.centroids.iter().find(|c| c.len() != d) {
+                return Err(format!("a centroid has {} coordinates, not {d}", c.len()));
+            }
+        } else if a.bins.len() != d || a.bins.contains(&0) {
+            return Err(format!(
+                "bins {:?} for {d} legs (one bin count ≥ 1 each)",
+                a.bins
+            ));
+        }
+        let cells = a.cells();
+        let mut seen = std::collections::HashSet::with_capacity(a.elites.len());
+        for e in &a.elites {
+            if e.cell >= cells {
+                return Err(format!(
+                    "an elite in cell {}: the map has cells 0..{cells}",
+                    e.cell
+                ));
+            }
+            if !seen.insert(e.cell) {
+                return Err(format!("two elites in cell {}", e.cell));
+            }
+            if e.descriptor.len() != d {
+                return Err(format!(
+                    "the elite of cell {} has {} descriptor values, not {d}",
+                    e.cell,
+                    e.descriptor.len()
+                ));
+            }
+        }
+        Ok(a)
+    }
 }
 
 /// What `checkpoint.json` holds: everything a resumed run needs to continue bit-identically.
@@ -594,5 +638,90 @@ fn csv_io(path: &Path, e: csv::Error) -> EvolveError {
     EvolveError::Io {
         path: path.display().to_string(),
         source: std::io::Error::other(e.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map() -> ArchiveFile {
+        let elite = |cell: usize, d: [f64; 2]| scope_evo::Elite {
+            cell,
+            fitness: 1.0,
+            descriptor: d.to_vec(),
+            genome: vec![0.5; 3],
+        };
+        ArchiveFile {
+            bins: vec![2, 2],
+            ranges: vec![[0.0, 1.0]; 2],
+            centroids: vec![],
+            legs: vec!["L".into(), "R".into()],
+            stats: QdRow {
+                batch: 0,
+                evaluations: 2,
+                elites: 2,
+                coverage: 0.5,
+                qd_score: 2.0,
+                qd_offset: 0.0,
+                max_fitness: 1.0,
+                mean_fitness: 1.0,
+            },
+            elites: vec![elite(0, [0.1, 0.1]), elite(3, [0.9, 0.9])],
+        }
+    }
+
+    #[test]
+    fn an_archive_json_parses_only_if_every_elite_is_in_a_cell_of_its_map() {
+        let text = |a: &ArchiveFile| serde_json::to_string(a).unwrap();
+        assert_eq!(ArchiveFile::parse(&text(&map())).unwrap(), map());
+        let err = |f: fn(&mut ArchiveFile)| {
+            let mut a = map();
+            f(&mut a);
+            ArchiveFile::parse(&text(&a)).unwrap_err()
+        };
+        assert!(err(|a| a.elites[1].cell = 4).contains("cell 4: the map has cells 0..4"));
+        assert!(err(|a| a.elites[1].cell = 0).contains("two elites in cell 0"));
+        assert!(
+            err(|a| {
+                a.elites[0].descriptor.pop();
+            })
+            .contains("1 descriptor")
+        );
+        assert!(err(|a| a.bins = vec![2]).contains("bins [2] for 2 legs"));
+        assert!(
+            err(|a| {
+                a.ranges.pop();
+            })
+            .contains("1 ranges for 2 legs")
+        );
+        // A CVT: cells are its centroids, each with a coordinate per leg.
+        fn cvt(a: &mut ArchiveFile) {
+            a.bins.clear();
+            a.centroids = vec![vec![0.2, 0.2], vec![0.8, 0.8]];
+        }
+        assert!(
+            err(|a| {
+                cvt(a);
+                a.elites[1].cell = 2;
+            })
+            .contains("cells 0..2")
+        );
+        assert!(
+            err(|a| {
+                cvt(a);
+                a.centroids[1].pop();
+            })
+            .contains("a centroid has 1 coordinates, not 2")
+        );
+        let mut a = map();
+        cvt(&mut a);
+        a.elites[1].cell = 1;
+        assert!(ArchiveFile::parse(&text(&a)).is_ok());
+        assert!(
+            ArchiveFile::parse("{}")
+                .unwrap_err()
+                .starts_with("not an archive.json")
+        );
     }
 }

@@ -171,9 +171,9 @@ pub fn convert_run(run_dir: &Path) -> Result<Option<PathBuf>, ExportError> {
         source,
     };
     let text = std::fs::read_to_string(&json).map_err(io)?;
-    let archive: ArchiveFile = serde_json::from_str(&text).map_err(|e| ExportError::Encode {
+    let archive = ArchiveFile::parse(&text).map_err(|why| ExportError::Encode {
         path: json.display().to_string(),
-        why: format!("not an archive.json: {e}"),
+        why,
     })?;
     let out = run_dir.join(ARCHIVE_PARQUET);
     write_archive_parquet(&archive, &out)?;

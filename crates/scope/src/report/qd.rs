@@ -259,15 +259,15 @@ pub fn write_plots(tree: &RunTree, qd: &mut QdReport, out: &Path, warnings: &mut
             continue;
         };
         let file = format!("map-{}.png", a.name);
-        let archive: Option<ArchiveFile> = std::fs::read_to_string(run.path.join(files::ARCHIVE))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
-        let Some(archive) = archive else {
-            warnings.push(format!(
-                "{file} not written: {} has no readable archive.json (an unfinished run?)",
-                run.path.display()
-            ));
-            continue;
+        let archive = std::fs::read_to_string(run.path.join(files::ARCHIVE))
+            .map_err(|e| format!("no readable archive.json ({e}; an unfinished run?)"))
+            .and_then(|t| ArchiveFile::parse(&t).map_err(|e| format!("archive.json: {e}")));
+        let archive = match archive {
+            Ok(a) => a,
+            Err(why) => {
+                warnings.push(format!("{file} not written: {}: {why}", run.path.display()));
+                continue;
+            }
         };
         // A CVT is drawn on a grid too: each cell at the grid cell of its centroid, the best
         // elite where two centroids share one (about 4 grid cells per CVT cell).
@@ -281,7 +281,8 @@ pub fn write_plots(tree: &RunTree, qd: &mut QdReport, out: &Path, warnings: &mut
                     let at = archive
                         .elites
                         .iter()
-                        .map(|e| archive.centroids.get(e.cell).map_or(0, |c| g.cell_of(c)))
+                        // parse() put every elite in a cell, so its centroid exists.
+                        .map(|e| g.cell_of(&archive.centroids[e.cell]))
                         .collect();
                     (bins, at)
                 }
