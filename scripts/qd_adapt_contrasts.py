@@ -22,7 +22,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from contrasts import fmt, holm, mann_whitney  # noqa: E402
 
-MEASURES = ["ite", "map_best", "random", "scratch", "trials_to_best"]
+MEASURES = ["ite", "map_best", "random", "scratch", "trials_to_best", "trials_used", "ite_over_undamaged"]
 
 
 def per_map(out):
@@ -42,6 +42,11 @@ def per_map(out):
         if a.get("scratch"):
             row["scratch"].append(a["scratch"]["best_distance"])
         row["trials_to_best"].append(a["trials_to_best"])
+        # Secondary: the trials ITE ran, and its best as a share of the map's best undamaged.
+        if "trials" in a:
+            row["trials_used"].append(len(a["trials"]))
+        if a.get("map_best_undamaged"):
+            row["ite_over_undamaged"].append(a["best_distance"] / a["map_best_undamaged"])
     means = {
         arm: {run: {m: (statistics.mean(v) if v else None) for m, v in r.items()}
               for run, r in runs.items()}
@@ -95,6 +100,17 @@ def main(argv):
             r = mann_whitney(tmp, f"{arm}-vs-control", col(arm, "ite"), col(a.control, "ite"), "two-sided")
             rows.append({"contrast": f"{arm} vs {a.control}: ITE", "alternative": "two-sided", **r})
         alpha = holm(rows)
+        # Secondary (not in the family, unadjusted): ITE against (a) and (c), two-sided.
+        secondary = []
+        for arm in sorted(means):
+            for base in ("map_best", "scratch"):
+                pairs = [(r["ite"], r[base]) for _, r in sorted(means[arm].items())
+                         if r["ite"] is not None and r[base] is not None]
+                if len(pairs) < 2:
+                    continue
+                r = mann_whitney(tmp, f"{arm}-ite-{base}", [p[0] for p in pairs],
+                                 [p[1] for p in pairs], "two-sided")
+                secondary.append({"contrast": f"{arm}: ITE vs {base}", "alternative": "two-sided", **r})
     summary = {
         arm: {m: statistics.median(col(arm, m)) if col(arm, m) else None for m in MEASURES}
         | {"maps": len(means[arm])}
@@ -102,7 +118,8 @@ def main(argv):
     }
     by_cond, stops = per_condition(a.out)
     result = {"conditions": conds, "alpha": alpha, "medians_over_maps": summary,
-              "per_map": means, "tests": rows, "per_condition_medians": by_cond,
+              "per_map": means, "tests": rows, "secondary_tests": secondary,
+              "per_condition_medians": by_cond,
               "ite_stops": stops}
     if a.json_out:
         with open(a.json_out, "w") as f:
@@ -124,6 +141,18 @@ def main(argv):
             print(f"| {r['contrast']} | {r['n1']}, {r['n2']} | {r['u']:g} | {fmt(r['p'])} | "
                   f"{fmt(r['p_holm'])}{' *' if r['reject'] else ''} | {r['a12']:.2f} | "
                   f"{md['estimate']:+.3f} [{md['lo']:+.3f}, {md['hi']:+.3f}] |")
+        print("\nSecondary (unadjusted, two-sided; medians over maps): ITE against (a) the map's "
+              "best unadapted and (c) the SSGA from scratch; the trials ITE ran (mean per map) and "
+              "its best as a share of the map's best undamaged distance.\n")
+        print("| contrast | medians (m) | U | p | A12 |")
+        print("|---|---|---|---|---|")
+        for r in secondary:
+            print(f"| {r['contrast']} | {r['median_a']:.2f} vs {r['median_b']:.2f} | {r['u']:g} | "
+                  f"{fmt(r['p'])} | {r['a12']:.2f} |")
+        print("\n| arm | trials ITE ran | ITE ÷ undamaged best |")
+        print("|---|---|---|")
+        for arm, s_ in summary.items():
+            print(f"| {arm} | {f2(s_['trials_used'])} | {f2(s_['ite_over_undamaged'])} |")
         print("\nPer condition (secondary; medians over maps; ITE / (a) map's best / (b) random / "
               "(c) from scratch, m):\n")
         print("| condition | " + " | ".join(by_cond) + " |")

@@ -129,6 +129,8 @@ def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_rand
                     "random": {"best_distance": 0.5 + 0.01 * run},
                     "scratch": {"best_distance": 3.0},
                     "stop": "reached" if k == 0 else "max-trials",
+                    "trials": [{}] * (1 + k),
+                    "map_best_undamaged": 4.0,
                 }
                 (d / "adapt.json").write_text(json.dumps(rep))
     env = dict(os.environ, SCOPE_BIN=scope_bin())
@@ -152,6 +154,13 @@ def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_rand
     assert r["per_condition_medians"]["a"]["rm-missing"]["ite"] == 3.0
     assert r["per_condition_medians"]["b"]["lm-missing"]["random"] == 0.51
     assert r["ite_stops"] == {"a": {"reached": 3, "max-trials": 3}, "b": {"reached": 3, "max-trials": 3}}
+    # Secondary: trials ITE ran (1 and 2: mean 1.5), ITE over the undamaged best (a, run 0:
+    # 2/4 and 3/4), and ITE against the map's best (every map above it: U = 3 x 3, A12 = 1).
+    assert r["per_map"]["a"]["0"]["trials_used"] == 1.5
+    assert r["per_map"]["a"]["0"]["ite_over_undamaged"] == 0.625
+    sec = {t["contrast"]: t for t in r["secondary_tests"]}
+    assert (sec["a: ITE vs map_best"]["u"], sec["a: ITE vs map_best"]["a12"]) == (9.0, 1.0)
+    assert sec["b: ITE vs scratch"]["median_b"] == 3.0
     vs = tests["b vs a: ITE"]
     # b's means 1.5, 2.5, 3.5 against a's 2.5, 3.5, 4.5: U = 0 + (0.5) + (1 + 0.5) = 2.
     assert vs["alternative"] == "two-sided" and vs["u"] == 2.0
