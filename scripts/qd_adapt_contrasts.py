@@ -25,28 +25,35 @@ from contrasts import fmt, holm, mann_whitney  # noqa: E402
 MEASURES = ["ite", "map_best", "random", "scratch", "trials_to_best", "trials_used", "ite_over_undamaged"]
 
 
-def per_map(out):
-    """{arm: {run: {measure: mean over conditions}}} and the conditions seen."""
-    maps, conds = {}, set()
+def adaptations(out):
+    """(arm, run, condition, {measure: value}, adapt.json) of every adaptation under OUT; a
+    measure an adaptation does not have (no from-scratch run) is left out."""
     for path in sorted(glob.glob(os.path.join(out, "*", "run-*", "*", "adapt.json"))):
         cond_dir = os.path.dirname(path)
         run_dir = os.path.dirname(cond_dir)
         arm = os.path.basename(os.path.dirname(run_dir))
         run = int(os.path.basename(run_dir).split("-")[1])
         a = json.load(open(path))
-        conds.add(os.path.basename(cond_dir))
-        row = maps.setdefault(arm, {}).setdefault(run, {m: [] for m in MEASURES})
-        row["ite"].append(a["best_distance"])
-        row["map_best"].append(a["map_best"]["best_distance"])
-        row["random"].append(a["random"]["best_distance"])
+        v = {"ite": a["best_distance"], "map_best": a["map_best"]["best_distance"],
+             "random": a["random"]["best_distance"], "trials_to_best": a["trials_to_best"]}
         if a.get("scratch"):
-            row["scratch"].append(a["scratch"]["best_distance"])
-        row["trials_to_best"].append(a["trials_to_best"])
+            v["scratch"] = a["scratch"]["best_distance"]
         # Secondary: the trials ITE ran, and its best as a share of the map's best undamaged.
         if "trials" in a:
-            row["trials_used"].append(len(a["trials"]))
+            v["trials_used"] = len(a["trials"])
         if a.get("map_best_undamaged"):
-            row["ite_over_undamaged"].append(a["best_distance"] / a["map_best_undamaged"])
+            v["ite_over_undamaged"] = a["best_distance"] / a["map_best_undamaged"]
+        yield arm, run, os.path.basename(cond_dir), v, a
+
+
+def per_map(out):
+    """{arm: {run: {measure: mean over conditions}}} and the conditions seen."""
+    maps, conds = {}, set()
+    for arm, run, cond, v, _ in adaptations(out):
+        conds.add(cond)
+        row = maps.setdefault(arm, {}).setdefault(run, {m: [] for m in MEASURES})
+        for m, x in v.items():
+            row[m].append(x)
     means = {
         arm: {run: {m: (statistics.mean(v) if v else None) for m, v in r.items()}
               for run, r in runs.items()}
@@ -59,17 +66,10 @@ def per_condition(out):
     """Secondary (docs/qd.md): {arm: {condition: {measure: median over maps}}}, and how often
     ITE stopped for each reason ({arm: {stop: count}})."""
     cells, stops = {}, {}
-    for path in sorted(glob.glob(os.path.join(out, "*", "run-*", "*", "adapt.json"))):
-        cond_dir = os.path.dirname(path)
-        arm = os.path.basename(os.path.dirname(os.path.dirname(cond_dir)))
-        a = json.load(open(path))
-        c = cells.setdefault(arm, {}).setdefault(os.path.basename(cond_dir), {m: [] for m in MEASURES})
-        c["ite"].append(a["best_distance"])
-        c["map_best"].append(a["map_best"]["best_distance"])
-        c["random"].append(a["random"]["best_distance"])
-        if a.get("scratch"):
-            c["scratch"].append(a["scratch"]["best_distance"])
-        c["trials_to_best"].append(a["trials_to_best"])
+    for arm, _, cond, v, a in adaptations(out):
+        c = cells.setdefault(arm, {}).setdefault(cond, {m: [] for m in MEASURES})
+        for m, x in v.items():
+            c[m].append(x)
         stop = a["stop"] if isinstance(a["stop"], str) else json.dumps(a["stop"], sort_keys=True)
         stops.setdefault(arm, {}).setdefault(stop, 0)
         stops[arm][stop] += 1
