@@ -198,7 +198,8 @@ class Evaluator:
         Returns the distances in metres per trial, shape (B,) (0 for a trial the simulator
         stopped as a fault: the fitness the GA is told), or with ``details=True`` a dict of
         arrays: ``distance_m``, ``raw_distance_m``, ``tipped_over``, ``fault``,
-        ``fault_reason``, ``height_min_m``, ``height_max_m``, ``rate_clamps``,
+        ``fault_reason``, ``height_min_m``, ``height_max_m``, ``dx_m``, ``dy_m`` (the
+        body's ground-plane displacement, raw_distance_m = sqrt(dx² + dy²)), ``rate_clamps``,
         ``limit_clamps``, ``tip_reset``.
         """
         return self._e.evaluate(_genomes(genomes), bool(details))
@@ -218,7 +219,8 @@ class Simulator:
         """One trial of a genome (the config's policy) or of constant gait ``params`` (phase,
         amplitude, offset per motor: 54 for the Mantis). Returns ``distance_m``,
         ``tipped_over``, ``fault`` (None or the reason), ``height_min_m``, ``height_max_m``,
-        ``rate_clamps``, ``limit_clamps``, ``tip_reset``."""
+        ``dx_m``, ``dy_m`` (the displacement whose length is ``distance_m``), ``rate_clamps``,
+        ``limit_clamps``, ``tip_reset``."""
         def vec(name: str, v: Any) -> Optional["_np.ndarray"]:
             if v is None:
                 return None

@@ -94,6 +94,8 @@ def test_jobs_do_not_change_reset_mode_results_and_continuous_mode_is_determinis
     d = scope.Evaluator(cfg, jobs=2).evaluate(g, details=True)
     np.testing.assert_array_equal(d["distance_m"], one)
     assert d["tipped_over"].dtype == bool and d["rate_clamps"].dtype == np.uint64
+    # The displacement's length is the distance, to the bit (the simulator computes it so).
+    np.testing.assert_array_equal(np.sqrt(d["dx_m"] ** 2 + d["dy_m"] ** 2), d["raw_distance_m"])
     cont = short(scope.Config.preset("paper"))
     a = scope.Evaluator(cont, jobs=2).evaluate(g)
     b = scope.Evaluator(cont, jobs=2).evaluate(g)

@@ -199,6 +199,8 @@ fn details<'py>(py: Python<'py>, evals: &[Eval]) -> PyResult<Bound<'py, PyDict>>
     d.set_item("raw_distance_m", col(|e| e.trial.distance_m))?;
     d.set_item("height_min_m", col(|e| e.trial.height_min_m))?;
     d.set_item("height_max_m", col(|e| e.trial.height_max_m))?;
+    d.set_item("dx_m", col(|e| e.trial.displacement_m[0]))?;
+    d.set_item("dy_m", col(|e| e.trial.displacement_m[1]))?;
     let b = |f: fn(&Eval) -> bool| PyArray1::from_vec(py, evals.iter().map(f).collect());
     d.set_item("tipped_over", b(|e| e.trial.tipped_over))?;
     d.set_item("fault", b(|e| e.trial.fault.is_some()))?;
@@ -325,6 +327,8 @@ fn trial_dict<'py>(py: Python<'py>, r: &scope_sim::TrialResult) -> PyResult<Boun
     d.set_item("distance_m", r.distance_m)?;
     d.set_item("height_min_m", r.height_min_m)?;
     d.set_item("height_max_m", r.height_max_m)?;
+    d.set_item("dx_m", r.displacement_m[0])?;
+    d.set_item("dy_m", r.displacement_m[1])?;
     d.set_item("tipped_over", r.tipped_over)?;
     d.set_item("rate_clamps", r.rate_clamps)?;
     d.set_item("limit_clamps", r.limit_clamps)?;

@@ -22,6 +22,11 @@ pub struct TrialResult {
     /// The fitness: ground-plane distance `sqrt(Δx² + Δy²)` of the body between the start and the
     /// end of the trial, in metres (0 after a fault).
     pub distance_m: f64,
+    /// The body's ground-plane displacement `(Δx, Δy)` over the trial, m, whose length is
+    /// `distance_m` (0 after a fault). It tells a pushed robot's walk from its slide: a push
+    /// along the way it walks adds to the distance as much as walking does.
+    #[serde(default)]
+    pub displacement_m: [f64; 2],
     /// Lowest body (torso centre) height seen at the end of a control step, in metres.
     pub height_min_m: f64,
     /// Highest body height seen at the end of a control step, in metres.
@@ -808,6 +813,7 @@ impl Simulator {
                     self.faults += 1;
                     return Err(TrialResult {
                         distance_m: 0.0,
+                        displacement_m: [0.0; 2],
                         height_min_m: 0.0,
                         height_max_m: 0.0,
                         tipped_over: false,
@@ -841,6 +847,7 @@ impl Simulator {
         let (p0, _) = self.body_pose();
         let res = TrialResult {
             distance_m: 0.0,
+            displacement_m: [0.0; 2],
             height_min_m: p0[2],
             height_max_m: p0[2],
             tipped_over: self.up_z() < self.cfg.tip_threshold,
@@ -977,7 +984,8 @@ impl Simulator {
             res.tipped_over = true;
         }
         let p0 = st.p0;
-        res.distance_m = ((pos[0] - p0[0]).powi(2) + (pos[1] - p0[1]).powi(2)).sqrt();
+        res.displacement_m = [pos[0] - p0[0], pos[1] - p0[1]];
+        res.distance_m = (res.displacement_m[0].powi(2) + res.displacement_m[1].powi(2)).sqrt();
         // The duty factor so far: the feet in contact at the end of this step (no allocation:
         // a few feet against a few contacts).
         let n = st.step as f64;
@@ -1026,6 +1034,7 @@ impl Simulator {
     fn end_with_fault(&mut self, mut res: TrialResult, reason: String) -> TrialResult {
         self.fault_reset();
         res.distance_m = 0.0;
+        res.displacement_m = [0.0; 2];
         res.fault = Some(reason);
         res
     }

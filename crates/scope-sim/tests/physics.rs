@@ -631,6 +631,22 @@ fn a_sideways_push_moves_the_torso_sideways_and_a_kick_changes_the_trial() {
         shift(66)
     );
     assert_ne!(hit.distance_m, calm.distance_m);
+    // The displacement is the body's from the trial's start to its end: the push's share of it is
+    // the lateral shift the trace shows at the last step (both trials start at the keyframe), and
+    // the distance is its length.
+    let n = y_hit.len() - 1;
+    let extra_dy = hit.displacement_m[1] - calm.displacement_m[1];
+    assert!(extra_dy > 0.005, "{extra_dy}");
+    assert!(
+        (extra_dy - shift(n)).abs() < 1e-12,
+        "{extra_dy} vs {}",
+        shift(n)
+    );
+    for r in [&calm, &hit] {
+        let [dx, dy] = r.displacement_m;
+        assert_eq!(r.distance_m, (dx.powi(2) + dy.powi(2)).sqrt());
+        assert!(dx > 10.0, "the tripod walks along +x: {dx}");
+    }
     // A push of 0 N is no push.
     let (zero, _) = lateral(pushed(0.0, scope_sim::PushDirection::Degrees(90.0)));
     assert_eq!(zero, calm);

@@ -397,6 +397,8 @@ pub fn table_bytes(trials: &[TrialRecord], csv: bool) -> Result<Vec<u8>, String>
         Field::new("height_max_m", DataType::Float64, false),
         Field::new("rate_clamps", DataType::UInt64, false),
         Field::new("limit_clamps", DataType::UInt64, false),
+        Field::new("dx_m", DataType::Float64, false),
+        Field::new("dy_m", DataType::Float64, false),
     ]));
     let col_s = |f: fn(&TrialRecord) -> &str| -> ArrayRef {
         Arc::new(StringArray::from_iter_values(trials.iter().map(f)))
@@ -426,6 +428,8 @@ pub fn table_bytes(trials: &[TrialRecord], csv: bool) -> Result<Vec<u8>, String>
         col_f(|t| t.height_max_m),
         col_u(|t| t.rate_clamps),
         col_u(|t| t.limit_clamps),
+        col_f(|t| t.dx_m),
+        col_f(|t| t.dy_m),
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(|e| e.to_string())?;
     let props = parquet::file::properties::WriterProperties::builder()

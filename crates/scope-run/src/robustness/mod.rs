@@ -70,10 +70,15 @@ pub struct TrialRecord {
     pub rate_clamps: u64,
     /// Commands clipped by the joint limits.
     pub limit_clamps: u64,
+    /// The body's displacement along x over the trial, m (`distance_m` = √(dx² + dy²)): with
+    /// `dy_m`, what tells a walk from a push's slide (a push adds its own displacement).
+    pub dx_m: f64,
+    /// The body's displacement along y over the trial, m.
+    pub dy_m: f64,
 }
 
 /// The columns of a trial record, in order (the journal's header).
-pub const COLUMNS: [&str; 12] = [
+pub const COLUMNS: [&str; 14] = [
     "arm",
     "run",
     "seed",
@@ -86,6 +91,8 @@ pub const COLUMNS: [&str; 12] = [
     "height_max_m",
     "rate_clamps",
     "limit_clamps",
+    "dx_m",
+    "dy_m",
 ];
 
 /// Files an evaluation folder holds.
@@ -328,6 +335,8 @@ fn run_trial(plan: &Plan, unit: &Unit, t: u64) -> Result<TrialRecord, String> {
         height_max_m: r.height_max_m,
         rate_clamps: r.rate_clamps,
         limit_clamps: r.limit_clamps,
+        dx_m: r.displacement_m[0],
+        dy_m: r.displacement_m[1],
     })
 }
 
@@ -708,6 +717,20 @@ sim = { damage = [ { leg = "RM", kind = "missing" } ] }
         fs::write(&j, text).unwrap();
         let cont = run(&p, &dir, opts(2)).unwrap();
         assert_eq!(cont, full);
+        // A journal from before dx_m and dy_m (12 columns) is not read as displacements of 0:
+        // its trials run again, to the same result.
+        let old: String = fs::read_to_string(&j)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').take(12).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        assert!(old.starts_with("arm,run,seed,condition") && !old.contains("dx_m"));
+        fs::write(&j, old).unwrap();
+        assert_eq!(run(&p, &dir, opts(1)).unwrap(), full);
+        assert!(
+            full.iter()
+                .all(|r| r.distance_m == (r.dx_m.powi(2) + r.dy_m.powi(2)).sqrt())
+        );
         // Another suite in the same folder is refused; --force starts over.
         let other = Suite::from_toml(&SUITE.replace("trials = 3", "trials = 2"), "t.toml").unwrap();
         let p2 = Plan::new(other, vec![subject("a", 0, 1)], None).unwrap();
