@@ -11,7 +11,7 @@ use scope::robustness::{self, Plan, RunOptions, Subject, Suite};
 use scope::robustness_report as rr;
 
 /// The suites built into the binary (`--suite NAME`), the files of `suites/`.
-pub const BUILTIN_SUITES: [(&str, &str); 3] = [
+pub const BUILTIN_SUITES: [(&str, &str); 4] = [
     (
         "robustness",
         include_str!("../../../../suites/robustness.toml"),
@@ -23,6 +23,10 @@ pub const BUILTIN_SUITES: [(&str, &str); 3] = [
     (
         "terrain-grid-oneway",
         include_str!("../../../../suites/terrain-grid-oneway.toml"),
+    ),
+    (
+        "push-sweep",
+        include_str!("../../../../suites/push-sweep.toml"),
     ),
 ];
 
@@ -68,7 +72,8 @@ pub struct Args {
     /// With --tree: which genome of each run.
     #[arg(long, value_enum, default_value_t = Which::Best)]
     which: Which,
-    /// The suite: a file, or a built-in suite by name (robustness, terrain-grid).
+    /// The suite: a file, or a built-in suite by name (robustness, push-sweep, terrain-grid,
+    /// terrain-grid-oneway).
     #[arg(long, value_name = "S.toml")]
     suite: String,
     /// Only these conditions of the suite (comma-separated names; `*` matches any run of
@@ -248,6 +253,60 @@ mod tests {
                 (kind.to_string(), level.parse().unwrap(), cfg.sim.terrain)
             })
             .collect()
+    }
+
+    #[test]
+    fn every_built_in_suite_resolves_over_the_default_config() {
+        // A typo in a suite file is caught here, not by the first user who names it.
+        let base = Config::default();
+        for (name, _) in BUILTIN_SUITES {
+            let s = read_suite(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(s.conditions.len() > 1, "{name}");
+            for c in &s.conditions {
+                let cfg = s
+                    .condition_config(&base, c)
+                    .unwrap_or_else(|e| panic!("{name}/{}: {e}", c.name));
+                assert_eq!(
+                    cfg.sim.mode,
+                    scope_sim::TrialMode::Reset,
+                    "{name}/{}",
+                    c.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_push_sweep_pushes_at_least_as_hard_as_the_robustness_suites_largest() {
+        // Its point: every force push gives a larger impulse (F·t) and every kick is at least as
+        // large as any of the robustness suite's; each condition is one push kind.
+        let pushes = |name: &str| -> (Vec<f64>, Vec<f64>) {
+            let s = read_suite(name).unwrap();
+            let base = Config::default();
+            let all: Vec<_> = s
+                .conditions
+                .iter()
+                .filter_map(|c| s.condition_config(&base, c).unwrap().sim.push)
+                .collect();
+            let impulses = all
+                .iter()
+                .filter_map(|p| p.force_n.map(|f| f * p.duration_s))
+                .collect();
+            let kicks = all.iter().filter_map(|p| p.velocity_m_s).collect();
+            (impulses, kicks)
+        };
+        let max = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let (old_i, old_k) = pushes("robustness");
+        let (new_i, new_k) = pushes("push-sweep");
+        assert_eq!((new_i.len(), new_k.len()), (8, 8));
+        assert!(
+            new_i.iter().all(|&i| i > max(&old_i)),
+            "{new_i:?} vs {old_i:?}"
+        );
+        assert!(
+            new_k.iter().all(|&k| k >= max(&old_k)),
+            "{new_k:?} vs {old_k:?}"
+        );
     }
 
     #[test]
