@@ -164,3 +164,48 @@ def test_qd_adapt_contrasts_average_conditions_per_map_and_test_ite_against_rand
     vs = tests["b vs a: ITE"]
     # b's means 1.5, 2.5, 3.5 against a's 2.5, 3.5, 4.5: U = 0 + (0.5) + (1 + 0.5) = 2.
     assert vs["alternative"] == "two-sided" and vs["u"] == 2.0
+
+
+def test_push_progress_splits_the_displacement_and_a_pair_cancels_the_slide(tmp_path):
+    # A genome walks 10 m along u = (-0.6, -0.8) on flat ground. Under "kick-left" it walks 9 m
+    # and slides 3 m along +y; under "kick-right" 9 m and 3 m along -y: the pair's mean
+    # along-track progress is 9 m whatever the slide. On "mu1-flat" it walks 8 m; "mu1-kick-*"
+    # pairs (7 m each way) belong to the mu1- prefix only.
+    ux, uy = -0.6, -0.8
+    rows = []
+
+    def trial(cond, along, slide_y):
+        dx, dy = along * ux, along * uy + slide_y
+        rows.append({"arm": "a", "run": "0", "seed": "1", "condition": cond, "trial": "1",
+                     "distance_m": str((dx * dx + dy * dy) ** 0.5), "tipped_over": "false",
+                     "dx_m": repr(dx), "dy_m": repr(dy)})
+
+    trial("flat", 10.0, 0.0)
+    trial("kick-left", 9.0, 3.0)
+    trial("kick-right", 9.0, -3.0)
+    trial("mu1-flat", 8.0, 0.0)
+    trial("mu1-kick-left", 7.0, 5.0)
+    trial("mu1-kick-right", 7.0, -5.0)
+    table = tmp_path / "e.csv"
+    with open(table, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    script = str(ROOT / "scripts/push_progress.py")
+
+    def pairs(prefix):
+        out = tmp_path / f"p{prefix}.csv"
+        subprocess.run([sys.executable, script, str(table), "--json", str(tmp_path / "r.json"),
+                        "--pairs-table", str(out), "--prefix", prefix], check=True, capture_output=True)
+        with open(out, newline="") as f:
+            return {r["condition"]: float(r["distance_m"]) for r in csv.DictReader(f)}
+
+    p = pairs("")
+    assert set(p) == {"flat", "kick"} and abs(p["flat"] - 10.0) < 1e-12 and abs(p["kick"] - 9.0) < 1e-12
+    m = pairs("mu1-")
+    assert set(m) == {"flat", "kick"} and abs(m["flat"] - 8.0) < 1e-12 and abs(m["kick"] - 7.0) < 1e-12
+    r = json.loads((tmp_path / "r.json").read_text())["a"]
+    # One side's along-track is 9 m minus the slide's component along u: 3·(-0.8) = -2.4 m.
+    assert abs(r["kick-left"]["along"] - (9.0 - 2.4) / 10.0) < 1e-12
+    assert abs(r["kick-left"]["across"] - 3.0 * 0.6) < 1e-12
+    assert abs(r["kick (pair)"]["pair_along"] - 0.9) < 1e-12
