@@ -50,6 +50,11 @@ pub struct Cell {
     pub median_retained: Option<f64>,
     /// 95% bootstrap CI of `median_retained`.
     pub ci: Option<[f64; 2]>,
+    /// Median over runs of the run's along-track retained progress: with `u` the unit
+    /// direction of the run's mean displacement on the reference condition,
+    /// `median over trials of ((dx, dy) · u) / |d_ref|`. Unlike the retained distance, a
+    /// push's slide does not add to it unless it is along the way the gait walks.
+    pub median_along_retained: Option<f64>,
     /// Share of trials in which the body tipped over.
     pub tipped_share: f64,
     /// Trials that ended in a simulator fault.
@@ -127,10 +132,35 @@ fn median_ci(v: &[f64], seed: u64) -> [f64; 2] {
     ]
 }
 
-/// Per (arm, run): the run's median distance under each condition (suite order).
+/// Per (arm, run): the run's median distance and along-track retained progress under each
+/// condition (suite order).
 struct RunRow {
     arm: String,
     distance: Vec<Option<f64>>,
+    along: Vec<Option<f64>>,
+}
+
+/// The along-track retained progress of one run's trials under each condition (see
+/// [`Cell::median_along_retained`]); all `None` without a reference displacement.
+fn along_track(per_condition: &[Vec<&TrialRecord>], ref_idx: usize) -> Vec<Option<f64>> {
+    let r = &per_condition[ref_idx];
+    let n = r.len() as f64;
+    let (rx, ry) = r
+        .iter()
+        .fold((0.0, 0.0), |(x, y), t| (x + t.dx_m / n, y + t.dy_m / n));
+    let norm = rx.hypot(ry);
+    per_condition
+        .iter()
+        .map(|ts| {
+            (!ts.is_empty() && norm > 0.0).then(|| {
+                let a: Vec<f64> = ts
+                    .iter()
+                    .map(|t| (t.dx_m * rx + t.dy_m * ry) / (norm * norm))
+                    .collect();
+                median(&a)
+            })
+        })
+        .collect()
 }
 
 /// The statistics of the report from the trials of `plan`.
@@ -156,20 +186,26 @@ pub fn analyse(
     }
     let mut rows: Vec<RunRow> = Vec::new();
     for s in &plan.subjects {
-        let distance = conditions
+        let per_condition: Vec<Vec<&TrialRecord>> = conditions
             .iter()
             .map(|c| {
-                let d: Vec<f64> = trials
+                trials
                     .iter()
                     .filter(|t| t.arm == s.arm && t.run == s.run && &t.condition == c)
-                    .map(|t| t.distance_m)
-                    .collect();
+                    .collect()
+            })
+            .collect();
+        let distance = per_condition
+            .iter()
+            .map(|ts| {
+                let d: Vec<f64> = ts.iter().map(|t| t.distance_m).collect();
                 (!d.is_empty()).then(|| median(&d))
             })
             .collect();
         rows.push(RunRow {
             arm: s.arm.clone(),
             distance,
+            along: along_track(&per_condition, ref_idx),
         });
     }
     let retained = |r: &RunRow, c: usize| match (r.distance[c], r.distance[ref_idx]) {
@@ -182,6 +218,7 @@ pub fn analyse(
             let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.arm == arm).collect();
             let ret: Vec<f64> = runs.iter().filter_map(|r| retained(r, ci)).collect();
             let dist: Vec<f64> = runs.iter().filter_map(|r| r.distance[ci]).collect();
+            let along: Vec<f64> = runs.iter().filter_map(|r| r.along[ci]).collect();
             let ts: Vec<&TrialRecord> = trials
                 .iter()
                 .filter(|t| &t.arm == arm && &t.condition == cond)
@@ -200,6 +237,7 @@ pub fn analyse(
                 median_distance_m: median(&dist),
                 median_retained: (!ret.is_empty()).then(|| median(&ret)),
                 ci: (!ret.is_empty()).then(|| median_ci(&ret, (ai * 1000 + ci) as u64)),
+                median_along_retained: (!along.is_empty()).then(|| median(&along)),
                 tipped_share: ts.iter().filter(|t| t.tipped_over).count() as f64
                     / ts.len().max(1) as f64,
                 faults: ts.iter().filter(|t| !t.fault.is_empty()).count(),
@@ -311,8 +349,12 @@ pub fn render_markdown(s: &Summary, heatmap: Option<&str>, description: Option<&
         m.push('\n');
     }
     m.push_str(
-        "\n## Every cell\n\n| arm | condition | runs | trials/run | median distance (m) | \
-         median retained | 95% CI | tipped | faults |\n|---|---|---:|---:|---:|---:|---|---:|---:|\n",
+        "\n## Every cell\n\nAlong-track retained: progress along the direction the same genome \
+         walks on the reference, over its reference distance (a push's slide adds to the \
+         distance, not to this, unless it is along that direction).\n\n\
+         | arm | condition | runs | trials/run | median distance (m) | median retained | 95% CI \
+         | along-track retained | tipped | faults |\n\
+         |---|---|---:|---:|---:|---:|---|---:|---:|---:|\n",
     );
     for c in &s.cells {
         let ci =
@@ -326,7 +368,7 @@ pub fn render_markdown(s: &Summary, heatmap: Option<&str>, description: Option<&
             String::new()
         };
         m.push_str(&format!(
-            "| {} | {} | {}{} | {} | {} | {} | {} | {:.0}% | {} |\n",
+            "| {} | {} | {}{} | {} | {} | {} | {} | {} | {:.0}% | {} |\n",
             c.arm,
             c.condition,
             c.runs,
@@ -335,6 +377,7 @@ pub fn render_markdown(s: &Summary, heatmap: Option<&str>, description: Option<&
             fmt(Some(c.median_distance_m), 2),
             fmt(c.median_retained, 3),
             ci,
+            fmt(c.median_along_retained, 3),
             100.0 * c.tipped_share,
             c.faults
         ));

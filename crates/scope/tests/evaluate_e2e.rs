@@ -132,6 +132,34 @@ fn a_tree_through_a_suite_gives_the_same_table_for_any_jobs_and_tests_against_th
         .find(|c| c["arm"] == "scope" && c["condition"] == "kick")
         .unwrap();
     assert!((cell["median_retained"].as_f64().unwrap() - ret[1]).abs() < 1e-12);
+    // Along-track retained: each trial's displacement (dx_m, dy_m, the last two columns)
+    // projected on the direction of the run's flat displacement, over the flat distance; its
+    // median over the run's trials, then over runs. On flat ground it is 1.
+    let disp = |r: &Vec<String>| -> (f64, f64) { (r[12].parse().unwrap(), r[13].parse().unwrap()) };
+    let mut along: Vec<f64> = ["0", "1", "2"]
+        .iter()
+        .map(|run| {
+            let of = |cond: &str| -> Vec<(f64, f64)> {
+                rows.iter()
+                    .filter(|r| r[0] == "scope" && r[1] == *run && r[3] == cond)
+                    .map(disp)
+                    .collect()
+            };
+            let (fx, fy) = of("flat")[0];
+            let a: Vec<f64> = of("kick")
+                .iter()
+                .map(|(x, y)| (x * fx + y * fy) / (fx * fx + fy * fy))
+                .collect();
+            (a[0] + a[1]) / 2.0
+        })
+        .collect();
+    along.sort_by(f64::total_cmp);
+    assert!((cell["median_along_retained"].as_f64().unwrap() - along[1]).abs() < 1e-9);
+    for c in s["cells"].as_array().unwrap() {
+        if c["condition"] == "flat" {
+            assert!((c["median_along_retained"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+        }
+    }
     let md = fs::read_to_string(a.join("report.md")).unwrap();
     assert!(md.contains("## Against the control `scope`") && md.contains("heatmap.png"));
     assert!(a.join("heatmap.png").exists());
