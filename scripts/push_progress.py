@@ -44,33 +44,45 @@ def read_rows(path):
         return list(csv.DictReader(f))
 
 
-def analyse(rows, reference="flat"):
-    """{arm: {condition: {"distance": med, "along": med, "across": med, "pair_along": med?}}}:
-    per (arm, run) the trial medians, then the medians over runs."""
+def genomes(rows, reference="flat"):
+    """Per (arm, run), in table order: (seed, {condition: [(distance, dx, dy)]}, u, |d_ref|),
+    with u the unit direction of the mean displacement under `reference` ((0, 0) if it is 0)."""
     if rows and ("dx_m" not in rows[0] or "dy_m" not in rows[0]):
         sys.exit("push_progress.py: the table has no dx_m, dy_m (written by scope evaluate since 2026-12-21)")
-    per = defaultdict(lambda: defaultdict(list))  # (arm, run) -> condition -> [(dist, dx, dy)]
-    order = []
+    per = defaultdict(lambda: defaultdict(list))
+    seeds = {}
     for r in rows:
-        c = r["condition"]
-        if c not in order:
-            order.append(c)
-        per[(r["arm"], int(r["run"]))][c].append(
-            (float(r["distance_m"]), float(r["dx_m"]), float(r["dy_m"]))
-        )
-    runs = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))  # arm -> cond -> key -> [v]
-    for (arm, _run), conds in per.items():
+        key = (r["arm"], int(r["run"]))
+        seeds[key] = r["seed"]
+        per[key][r["condition"]].append((float(r["distance_m"]), float(r["dx_m"]), float(r["dy_m"])))
+    out = {}
+    for (arm, run), conds in per.items():
         if reference not in conds:
-            sys.exit(f"push_progress.py: {arm}: no trial of the reference condition {reference!r}")
+            sys.exit(f"push_progress.py: {arm} run {run}: no trial of the reference condition {reference!r}")
         rx = statistics.fmean(t[1] for t in conds[reference])
         ry = statistics.fmean(t[2] for t in conds[reference])
         norm = math.hypot(rx, ry)
+        u = (rx / norm, ry / norm) if norm > 0 else (0.0, 0.0)
+        out[(arm, run)] = (seeds[(arm, run)], conds, u, norm)
+    return out
+
+
+def median_along(trials, u):
+    """The median over trials of the displacement's component along u, m."""
+    return statistics.median(dx * u[0] + dy * u[1] for _, dx, dy in trials)
+
+
+def analyse(rows, reference="flat"):
+    """{arm: {condition: {"distance": med, "along": med, "across": med, "pair_along": med?}}}:
+    per (arm, run) the trial medians, then the medians over runs."""
+    order = list(dict.fromkeys(r["condition"] for r in rows))
+    runs = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))  # arm -> cond -> key -> [v]
+    for (arm, _run), (_seed, conds, (ux, uy), norm) in genomes(rows, reference).items():
         if norm == 0.0:
             continue  # a genome that does not move has no direction
-        ux, uy = rx / norm, ry / norm
         along_of = {}
         for c, trials in conds.items():
-            along = statistics.median(dx * ux + dy * uy for _, dx, dy in trials) / norm
+            along = median_along(trials, (ux, uy)) / norm
             across = statistics.median(abs(-dx * uy + dy * ux) for _, dx, dy in trials)
             dist = statistics.median(d for d, _, _ in trials) / norm
             along_of[c] = along
@@ -95,35 +107,22 @@ def analyse(rows, reference="flat"):
 
 def pairs_rows(rows, reference="flat", prefix=""):
     """The `--pairs-table` rows: (arm, run, seed, condition, trial, distance_m)."""
-    per = defaultdict(lambda: defaultdict(list))
-    seeds = {}
-    for r in rows:
-        key = (r["arm"], int(r["run"]))
-        seeds[key] = r["seed"]
-        per[key][r["condition"]].append((float(r["dx_m"]), float(r["dy_m"])))
     out = []
-    for (arm, run), conds in per.items():
-        if reference not in conds or prefix + "flat" not in conds:
-            sys.exit(f"push_progress.py: {arm} run {run}: no {reference!r} or {prefix + 'flat'!r} trial")
-        rx = statistics.fmean(d[0] for d in conds[reference])
-        ry = statistics.fmean(d[1] for d in conds[reference])
-        norm = math.hypot(rx, ry)
-        ux, uy = (rx / norm, ry / norm) if norm > 0 else (0.0, 0.0)
-
-        def along(c):
-            return statistics.median(dx * ux + dy * uy for dx, dy in conds[c])
-
-        base = norm if prefix == "" else along(prefix + "flat")
-        out.append((arm, run, seeds[(arm, run)], "flat", 1, base))
+    for (arm, run), (seed, conds, u, norm) in genomes(rows, reference).items():
+        if prefix + "flat" not in conds:
+            sys.exit(f"push_progress.py: {arm} run {run}: no {prefix + 'flat'!r} trial")
+        base = norm if prefix == "" else median_along(conds[prefix + "flat"], u)
+        out.append((arm, run, seed, "flat", 1, base))
+        # Other frictions' conditions carry another prefix (a `PREFIXflat` names each).
+        others = [c[: -len("flat")] for c in conds if c.endswith("flat") and c[: -len("flat")] not in ("", prefix)]
         for c in conds:
-            if not (c.startswith(prefix) and c.endswith("-left")):
+            if not (c.startswith(prefix) and c.endswith("-left")) or any(c.startswith(o) for o in others):
                 continue
             name = c[len(prefix): -len("-left")]
             right = prefix + name + "-right"
-            # Other friction's conditions are another prefix's (a `PREFIXflat` names each).
-            other = [c2[: -len("flat")] for c2 in conds if c2.endswith("flat") and c2[: -len("flat")] != prefix]
-            if right in conds and not any(o and (prefix + name).startswith(o) for o in other):
-                out.append((arm, run, seeds[(arm, run)], name, 1, (along(c) + along(right)) / 2))
+            if right in conds:
+                pair = (median_along(conds[c], u) + median_along(conds[right], u)) / 2
+                out.append((arm, run, seed, name, 1, pair))
     return out
 
 

@@ -144,6 +144,9 @@ struct RunRow {
 /// [`Cell::median_along_retained`]); all `None` without a reference displacement.
 fn along_track(per_condition: &[Vec<&TrialRecord>], ref_idx: usize) -> Vec<Option<f64>> {
     let r = &per_condition[ref_idx];
+    if r.is_empty() {
+        return vec![None; per_condition.len()];
+    }
     let n = r.len() as f64;
     let (rx, ry) = r
         .iter()
