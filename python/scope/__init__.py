@@ -64,7 +64,7 @@ class Config:
 
     @staticmethod
     def preset(name: str) -> "Config":
-        """A built-in preset: ``paper``, ``quick`` or ``physics-16ms``."""
+        """A built-in preset: ``paper``, ``quick``, ``physics-16ms`` or ``release``."""
         return Config(_scope.Config.preset(name))
 
     @staticmethod

@@ -39,7 +39,7 @@ impl Config {
 
 #[pymethods]
 impl Config {
-    /// A built-in preset: `paper`, `quick` or `physics-16ms`.
+    /// A built-in preset: `paper`, `quick`, `physics-16ms` or `release`.
     #[staticmethod]
     fn preset(name: &str) -> PyResult<Config> {
         let inner = RunConfig::preset(name).map_err(value_err)?;

@@ -17,13 +17,14 @@ pub use scope_evo::{Algorithm, EsConfig, GaConfig};
 pub use scope_sim::{SimConfig, TrialMode};
 
 /// The presets compiled into the binary, so `--preset NAME` works from any directory.
-pub const PRESETS: [(&str, &str); 3] = [
+pub const PRESETS: [(&str, &str); 4] = [
     ("paper", include_str!("../../../presets/paper.toml")),
     ("quick", include_str!("../../../presets/quick.toml")),
     (
         "physics-16ms",
         include_str!("../../../presets/physics-16ms.toml"),
     ),
+    ("release", include_str!("../../../presets/release.toml")),
 ];
 
 /// An invalid configuration: which field, which value, what is allowed.
@@ -49,7 +50,7 @@ pub enum ConfigError {
     },
     /// A preset name that is not compiled in.
     #[error(
-        "unknown preset `{0}`: allowed are paper, quick, physics-16ms (or pass a file with --config)"
+        "unknown preset `{0}`: allowed are paper, quick, physics-16ms, release (or pass a file with --config)"
     )]
     UnknownPreset(String),
     /// The config file could not be read.

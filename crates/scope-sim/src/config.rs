@@ -53,6 +53,57 @@ pub enum TorqueLimit {
     Force,
 }
 
+/// How the left legs' coxa angles are read and commanded (docs/physics.md, "The release's
+/// conventions").
+///
+/// The built-in Mantis mirrors the left coxa hinges (axis −z), so a positive coxa angle swings
+/// every leg forward. The authors' Webots model turns every coxa about the body's +z, on both
+/// sides (`mantis_robot.txt`: LAC starts at −0.6, LPC at +0.6), so on the left a positive
+/// angle swings the leg backward. The physics is the same either way; what differs is the sign
+/// of the three left coxa readings (angle, velocity, acceleration in the pose history) and of
+/// their commands: `q_release = s·q_model` with `s = sign(axis_z)` of each leg's first joint.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum CoxaSign {
+    /// The model's own joint axes (the built-in Mantis: mirrored left coxae).
+    #[default]
+    Mirrored,
+    /// Every leg's first joint (the coxa) read and commanded about the torso's +z axis, as the
+    /// release's Webots model has it.
+    Release,
+}
+
+/// How the pose history X is laid out from the frames taken once per control cycle.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum HistoryLayout {
+    /// The paper's X = [f_t, f_t−1, …, f_t−(n−1)] (n = `history_frames`).
+    #[default]
+    Fifty,
+    /// The release's `SCOPE.py` (`construct_input`, lines 27–31): X = [f_t, f_t, f_t−1, …,
+    /// f_t−(n−2)]: the newest frame twice, the oldest of the n dropped.
+    Release,
+}
+
+/// What one evaluation measures in continuous mode.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Window {
+    /// Each trial is `trial_steps` control steps from its own start, which begins a new control
+    /// cycle, and its genome makes every decision in it.
+    #[default]
+    Trial,
+    /// The release's hand-over (`mantis.py` lines 52–77, `SimulationControl.py` 97–103 and
+    /// 124–130, `supervisor.py`'s `fitness_func`): the control cycle never restarts; the first
+    /// evaluation spans `trial_steps`, every later one the whole cycles that cover
+    /// `trial_steps` (470 → 490 steps, five cycles), measured from where the previous
+    /// measurement was taken; the first decision inside a window is still the predecessor's
+    /// (the robot reads the supervisor's end-of-trial message at that cycle boundary, and the
+    /// new genome only at the next), so with the defaults the first 119 of the 490 steps are
+    /// driven by the predecessor. Continuous mode only.
+    Handover,
+}
+
 /// Everything about the simulated world and the control loop (reference sheet §2-§4, §7).
 ///
 /// Defaults reproduce the paper's protocol; the preset files mirror them.
@@ -167,6 +218,23 @@ pub struct SimConfig {
     /// [`crate::Randomize`]); reset mode only. Default none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub randomize: Option<crate::Randomize>,
+    /// The sign convention of the left coxae ([`CoxaSign`]): `mirrored` (default, the built-in
+    /// model's) or `release` (the authors' Webots model's). Serialised only when not the default.
+    #[serde(skip_serializing_if = "is_default")]
+    pub coxa_sign: CoxaSign,
+    /// The pose history's layout ([`HistoryLayout`]): `fifty` (default, the paper's) or
+    /// `release` (the newest frame twice). Serialised only when not the default.
+    #[serde(skip_serializing_if = "is_default")]
+    pub history_layout: HistoryLayout,
+    /// What an evaluation measures ([`Window`]): `trial` (default) or `handover` (the release's
+    /// 490-step window with the predecessor's first decision). Serialised only when not the
+    /// default.
+    #[serde(skip_serializing_if = "is_default")]
+    pub window: Window,
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 fn is_zero(v: &usize) -> bool {
@@ -252,6 +320,9 @@ impl Default for SimConfig {
             damage: Vec::new(),
             latency_steps: 0,
             randomize: None,
+            coxa_sign: CoxaSign::Mirrored,
+            history_layout: HistoryLayout::Fifty,
+            window: Window::Trial,
         }
     }
 }
@@ -289,6 +360,16 @@ impl SimConfig {
     /// Control steps per control cycle: `read_steps + track_steps` (98 ≈ 3.14 s).
     pub fn cycle_steps(&self) -> usize {
         self.read_steps + self.track_steps
+    }
+
+    /// Control steps an evaluation after the first spans: `trial_steps`, or with
+    /// `window = "handover"` the whole cycles that cover it, `cycle · ⌈trial_steps / cycle⌉`
+    /// (490 for the defaults).
+    pub fn window_steps(&self) -> usize {
+        match self.window {
+            Window::Trial => self.trial_steps,
+            Window::Handover => self.trial_steps.div_ceil(self.cycle_steps()) * self.cycle_steps(),
+        }
     }
 
     /// Checks every field; the error names the field, its value and the allowed range.
@@ -353,6 +434,13 @@ impl SimConfig {
         }
         if let Some(r) = &self.randomize {
             r.validate(self)?;
+        }
+        if self.window == Window::Handover && self.mode != TrialMode::Continuous {
+            return Err(SimError::config(
+                "window",
+                "\"handover\"",
+                "needs mode = \"continuous\" (a reset-mode trial has no predecessor to hand over from); use window = \"trial\"",
+            ));
         }
         positive("control_dt_s", self.control_dt_s)?;
         if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0) {

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::HistoryLayout;
+
 /// The pose-history matrix X: one row per leg × `frame_cols · frames` columns, row-major,
 /// newest frame first: `X = [frame_t, frame_t-1, …, frame_t-(frames-1)]`.
 ///
@@ -11,12 +13,21 @@ use serde::{Deserialize, Serialize};
 /// is column `c` of the frame taken `k` cycles ago. It starts as zeros; in continuous mode it is
 /// never cleared (a new controller sees its predecessor's frames), in reset mode it is cleared
 /// at the start of every trial.
+///
+/// With [`HistoryLayout::Release`] the slots hold what the release's `SCOPE.py` builds instead:
+/// `X = [frame_t, frame_t, frame_t-1, …, frame_t-(frames-2)]`, the newest frame twice.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PoseHistory {
     rows: usize,
     frame_cols: usize,
     frames: usize,
     data: Vec<f64>,
+    #[serde(default, skip_serializing_if = "is_fifty")]
+    layout: HistoryLayout,
+}
+
+fn is_fifty(l: &HistoryLayout) -> bool {
+    *l == HistoryLayout::Fifty
 }
 
 impl PoseHistory {
@@ -29,7 +40,26 @@ impl PoseHistory {
             frame_cols,
             frames,
             data: vec![0.0; rows * frame_cols * frames],
+            layout: HistoryLayout::Fifty,
         }
+    }
+
+    /// An all-zero history like [`PoseHistory::new`]'s, laid out as `layout` says.
+    pub fn with_layout(
+        rows: usize,
+        frame_cols: usize,
+        frames: usize,
+        layout: HistoryLayout,
+    ) -> Self {
+        PoseHistory {
+            layout,
+            ..PoseHistory::new(rows, frame_cols, frames)
+        }
+    }
+
+    /// How the frames are laid out.
+    pub fn layout(&self) -> HistoryLayout {
+        self.layout
     }
 
     /// Rows of X: the legs.
@@ -62,12 +92,21 @@ impl PoseHistory {
         self.data[row * self.cols() + col]
     }
 
-    /// Puts `frame` (row-major `rows × frame_cols`) in front and drops the oldest frame.
+    /// Puts `frame` (row-major `rows × frame_cols`) in front and drops the oldest frame. In
+    /// the release's layout slot 0 and slot 1 both take the new frame and slots 1.. move back
+    /// one (the release prepends the frame to a 49-frame queue that already starts with it).
     pub fn push_frame(&mut self, frame: &[f64]) {
         let (cols, fc) = (self.cols(), self.frame_cols);
+        let dup = self.layout == HistoryLayout::Release && self.frames >= 2;
         for (leg, row) in self.data.chunks_exact_mut(cols).enumerate() {
-            row.copy_within(0..cols - fc, fc);
-            row[..fc].copy_from_slice(&frame[leg * fc..(leg + 1) * fc]);
+            let f = &frame[leg * fc..(leg + 1) * fc];
+            if dup {
+                row.copy_within(fc..cols - fc, 2 * fc);
+                row[fc..2 * fc].copy_from_slice(f);
+            } else {
+                row.copy_within(0..cols - fc, fc);
+            }
+            row[..fc].copy_from_slice(f);
         }
     }
 

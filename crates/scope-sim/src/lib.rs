@@ -61,7 +61,10 @@ mod sim;
 mod terrain;
 mod trace;
 
-pub use config::{Damage, DamageKind, ServoUpdate, SimConfig, TorqueLimit, TrialMode};
+pub use config::{
+    CoxaSign, Damage, DamageKind, HistoryLayout, ServoUpdate, SimConfig, TorqueLimit, TrialMode,
+    Window,
+};
 pub use error::SimError;
 pub use gait::{ConstantGait, Controller, cpg_target, tripod_gait};
 pub use history::{PoseHistory, PoseSensor};
@@ -70,7 +73,7 @@ pub use model::{
 };
 pub use push::{Push, PushDirection};
 pub use randomize::Randomize;
-pub use sim::{SimSnapshot, Simulator, StepOutcome, TrialResult, silence_mujoco_log};
+pub use sim::{SimSnapshot, Simulator, StepOutcome, TrialResult, TrialState, silence_mujoco_log};
 pub use terrain::{
     CONTACT_PLANE_BODY, LEVELLED_KINDS, ROUGH_M_PER_LEVEL, RoughContact, SLOPE_DEG_PER_LEVEL,
     STEP_M_PER_LEVEL, TERRAIN_HALF_EXTENT_M, TERRAIN_LEVELS, TERRAIN_PERIOD_M, Terrain,

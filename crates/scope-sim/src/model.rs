@@ -91,6 +91,12 @@ pub struct RobotLayout {
     /// The model's `scope_reset_when_tipped` numeric (non-zero: a continuous-mode trial that
     /// starts tipped over starts from the keyframe; [`SimConfig::reset_when_tipped`]).
     pub reset_when_tipped: bool,
+    /// Each motor's reading sign `s` ([`crate::CoxaSign`]): the controller reads `s·q` and
+    /// commands `s·target` of the model's joint angle `q` (all 1 but, with `coxa_sign =
+    /// "release"`, the coxae whose hinge turns about the torso's −z: the Mantis's left ones).
+    /// The limits, the keyframe angles and the reference gaits above are in the controller's
+    /// convention.
+    pub joint_sign: Vec<f64>,
 }
 
 impl RobotLayout {
@@ -106,7 +112,10 @@ impl RobotLayout {
             .is_some()
             || cfg.model.is_none();
         // The limits come from the config too, so the cache key has both.
-        let key = format!("{:?}|{:?}", cfg.model, cfg.joint_limits_deg);
+        let key = format!(
+            "{:?}|{:?}|{:?}",
+            cfg.model, cfg.joint_limits_deg, cfg.coxa_sign
+        );
         if builtin
             && let Ok(c) = CACHE.lock()
             && let Some(l) = c.get(&key)
@@ -207,6 +216,9 @@ pub(crate) struct Layout {
     pub torso_body: usize,
     /// Per motor: held at its trial-start angle (`sim.damage`, `locked`).
     pub locked: Vec<bool>,
+    /// Per motor: the reading sign ([`RobotLayout::joint_sign`]), applied where angles and
+    /// velocities are read and where commands are written, so the physics never sees it.
+    pub sign: Vec<f64>,
     /// The keyframe's joint angles, motor order.
     pub key_angles: Vec<f64>,
     /// The actuators are position servos (`biasprm[1] != 0`): ctrl is a target angle.
@@ -298,6 +310,18 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
             path: what.clone(),
             reason,
         })?;
+    layout.sign = joint_signs(&model, &layout, cfg)?;
+    layout.robot.joint_sign = layout.sign.clone();
+    for (k, s) in layout.key_angles.iter_mut().zip(&layout.sign) {
+        *k *= s;
+    }
+    for (_, p) in layout.robot.gaits.iter_mut() {
+        // −(o + a·sin(·)) = (−o) + (−a)·sin(·): the same physical gait in the new convention.
+        for (i, s) in layout.sign.iter().enumerate() {
+            p[3 * i + 1] *= s;
+            p[3 * i + 2] *= s;
+        }
+    }
     layout.robot.limits_rad = control_limits(&model, &layout, cfg)?;
     for d in &cfg.damage {
         if !layout.robot.legs.contains(&d.leg) {
@@ -454,13 +478,79 @@ fn control_limits(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<[f64
                 });
             }
             let r = m.jnt_range()[jid];
-            [r[0], r[1]]
+            per_role.push((true, [r[0], r[1]]));
+            continue;
         };
-        per_role.push(lim);
+        per_role.push((false, lim));
     }
+    // Limits given in degrees are the controller's (the release's MOTOR_LIMITS_DEG); a joint
+    // range is the model's, so a negated joint reads it mirrored.
     Ok((0..lay.robot.motors())
-        .map(|i| per_role[i % roles.len()])
+        .map(|i| match per_role[i % roles.len()] {
+            (true, [lo, hi]) if lay.sign[i] < 0.0 => [-hi, -lo],
+            (_, lim) => lim,
+        })
         .collect())
+}
+
+/// Each motor's reading sign for `cfg.coxa_sign`: 1 everywhere for `mirrored`; for `release`,
+/// −1 on every leg's first joint whose hinge axis, taken through the bodies' rest orientations
+/// into the torso's frame, points down (so that it reads about the torso's +z).
+fn joint_signs(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<f64>, SimError> {
+    let motors = lay.robot.motors();
+    let mut sign = vec![1.0; motors];
+    if cfg.coxa_sign == crate::CoxaSign::Mirrored {
+        return Ok(sign);
+    }
+    let j = lay.robot.roles.len().max(1);
+    let torso = lay.torso_body;
+    for leg in 0..lay.robot.legs.len() {
+        let jid = lay.joint_id[leg * j];
+        let mut v = m.jnt_axis()[jid];
+        let mut b = m.jnt_bodyid()[jid] as usize;
+        while b != torso && b != 0 {
+            v = rotate(m.body_quat()[b], v);
+            b = m.body_parentid()[b] as usize;
+        }
+        let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let z = v[2] / norm;
+        if !(z.abs() > 0.99) {
+            return Err(SimError::config(
+                "coxa_sign",
+                "\"release\"",
+                format!(
+                    "turns each leg's first joint about the torso's vertical, but {} turns about ({:.3}, {:.3}, {:.3}) in the torso's frame; use coxa_sign = \"mirrored\"",
+                    lay.robot.joint_name(leg * j),
+                    v[0] / norm,
+                    v[1] / norm,
+                    z
+                ),
+            ));
+        }
+        if z < 0.0 {
+            sign[leg * j] = -1.0;
+        }
+    }
+    Ok(sign)
+}
+
+/// `q v q*` for a unit quaternion `q = (w, x, y, z)`: `v + 2w(u×v) + 2u×(u×v)`, `u = (x, y, z)`.
+fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let (w, u) = (q[0], [q[1], q[2], q[3]]);
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let c1 = cross(u, v);
+    let c2 = cross(u, c1);
+    [
+        v[0] + 2.0 * (w * c1[0] + c2[0]),
+        v[1] + 2.0 * (w * c1[1] + c2[1]),
+        v[2] + 2.0 * (w * c1[2] + c2[2]),
+    ]
 }
 
 /// The hinge joints on the path from the torso to `body`, root to tip.
@@ -532,6 +622,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
             reset_when_tipped: numerics(m, "reset")
                 .iter()
                 .any(|(n, d)| n == "when_tipped" && d.first().is_some_and(|v| *v != 0.0)),
+            joint_sign: vec![1.0; motors],
         },
         key_angles: qpos_adr.iter().map(|&a| key[a]).collect(),
         dof_adr: joint_id
@@ -549,6 +640,7 @@ fn find_layout(m: &MjModel, model_name: String) -> Result<Layout, String> {
         kv: vec![0.0; motors],
         torque_max: vec![f64::INFINITY; motors],
         locked: vec![false; motors],
+        sign: vec![1.0; motors],
         contact_planes: Vec::new(),
     })
 }

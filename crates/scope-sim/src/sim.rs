@@ -88,6 +88,10 @@ pub struct SimSnapshot {
     /// sequence.
     #[serde(default = "default_noise_rng")]
     pub condition_rng: ChaCha8Rng,
+    /// With `window = "handover"`: the next evaluation's window, begun at the end of the last
+    /// one (its first decision made by the last controller).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub handover: Option<TrialState>,
     /// With `sim.latency_steps`: the last readings (sensor clock, joint angles), oldest first.
     #[serde(default, skip_serializing_if = "std::collections::VecDeque::is_empty")]
     pub delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
@@ -158,6 +162,8 @@ pub struct Simulator {
     delayed: std::collections::VecDeque<(f64, Vec<f64>)>,
     /// A trial driven step by step ([`Simulator::step_trial`]), while it lasts.
     stepping: Option<TrialState>,
+    /// With `window = "handover"`: the next window, begun by the last trial.
+    handover: Option<TrialState>,
     /// The ground's surface (heights and gradients for rough ground's contact planes and the
     /// fault check).
     surface: crate::terrain::Surface,
@@ -178,15 +184,21 @@ pub struct StepOutcome {
     pub finished: Option<TrialResult>,
 }
 
-/// A trial in progress: its number, start, running result and the next control step.
-#[derive(Clone, Debug)]
-struct TrialState {
+/// A trial (a measured window) in progress: its number, start, running result and the next
+/// control step. Opaque: a [`SimSnapshot`] carries the hand-over window already begun.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialState {
     trial: u64,
     p0: [f64; 3],
     res: TrialResult,
     step: usize,
     /// Per leg: control steps that ended with its foot in contact.
     contact_steps: Vec<u32>,
+    /// The control cycle's phase at the window's step 0 (0 unless `window = "handover"`).
+    #[serde(default)]
+    phase0: usize,
+    /// Control steps the window spans.
+    len: usize,
 }
 
 /// What a probe sees each tracking step (tests): the angles measured at the step's start and
@@ -234,16 +246,17 @@ const FAULT_WARNINGS: [(mjtWarning, &str); 6] = [
 /// substep).
 fn read_angles(data: &MjData<Box<MjModel>>, lay: &Layout, out: &mut [f64]) {
     let q = data.qpos();
-    for (o, &a) in out.iter_mut().zip(&lay.qpos_adr) {
-        *o = q[a];
+    // × 1 is exact: the default convention reads the model's angles bit for bit.
+    for ((o, &a), s) in out.iter_mut().zip(&lay.qpos_adr).zip(&lay.sign) {
+        *o = s * q[a];
     }
 }
 
 /// The joint velocities, motor order, into `out`.
 fn read_velocities(data: &MjData<Box<MjModel>>, lay: &Layout, out: &mut [f64]) {
     let v = data.qvel();
-    for (o, &a) in out.iter_mut().zip(&lay.dof_adr) {
-        *o = v[a];
+    for ((o, &a), s) in out.iter_mut().zip(&lay.dof_adr).zip(&lay.sign) {
+        *o = s * v[a];
     }
 }
 
@@ -285,10 +298,11 @@ impl Simulator {
             base: None,
             data,
             substeps: cfg.substeps(),
-            history: PoseHistory::new(
+            history: PoseHistory::with_layout(
                 lay.robot.legs.len(),
                 lay.robot.frame_cols(),
                 cfg.history_frames,
+                cfg.history_layout,
             ),
             sensor: PoseSensor::new(),
             targets: lay.key_angles.clone(),
@@ -313,6 +327,7 @@ impl Simulator {
             lock_angles: Vec::new(),
             delayed: std::collections::VecDeque::new(),
             stepping: None,
+            handover: None,
             surface: crate::terrain::Surface::new(&cfg.terrain),
         };
         sim.history.clear();
@@ -519,6 +534,13 @@ impl Simulator {
     /// per cycle). The same steps with the same parameters are the same trial as
     /// `run_trial`'s, bit for bit. Errors for a wrong number of parameters.
     pub fn step_trial(&mut self, params: &[f64]) -> Result<StepOutcome, SimError> {
+        if self.cfg.window == crate::Window::Handover {
+            return Err(SimError::config(
+                "window",
+                "\"handover\"",
+                "trials driven step by step use window = \"trial\" (a hand-over window needs the next controller)",
+            ));
+        }
         if params.len() != self.params.len() {
             return Err(SimError::config(
                 "params",
@@ -541,7 +563,7 @@ impl Simulator {
             return Err(SimError::Snapshot("no trial in progress".into()));
         };
         self.params.copy_from_slice(params);
-        let c = st.step % self.cfg.cycle_steps();
+        let c = (st.step + st.phase0) % self.cfg.cycle_steps();
         let frame = c + 1 == self.cfg.read_steps;
         match self.control_step(&mut st, None, None) {
             Err(res) => Ok(StepOutcome {
@@ -557,7 +579,7 @@ impl Simulator {
                     distance_m: st.res.distance_m,
                     tipped_over: self.up_z() < self.cfg.tip_threshold,
                     frame,
-                    finished: (st.step >= self.cfg.trial_steps).then(|| st.res.clone()),
+                    finished: (st.step >= st.len).then(|| st.res.clone()),
                 };
                 if out.finished.is_none() {
                     self.stepping = Some(st);
@@ -730,7 +752,7 @@ impl Simulator {
                 targets[i]
             };
             let v = (p * (tgt - q[i])).clamp(-vmax, vmax);
-            c[lay.actuator_id[i]] = if on_command {
+            let cmd = if on_command {
                 let dv = lay.torque_max[i] / lay.kv[i];
                 let v = v.clamp(qd[i] - dv, qd[i] + dv);
                 if lay.position_servo { q[i] + v / p } else { v }
@@ -741,6 +763,9 @@ impl Simulator {
             } else {
                 v
             };
+            // Back to the model's convention (every step above is odd in the angles, so a
+            // negated joint gets exactly the negated command).
+            c[lay.actuator_id[i]] = lay.sign[i] * cmd;
         }
     }
 
@@ -786,11 +811,14 @@ impl Simulator {
         mut trace: Option<&mut Vec<TraceRow>>,
         mut probe: Option<&mut Vec<Probe>>,
     ) -> TrialResult {
-        let mut st = match self.begin_trial() {
-            Ok(st) => st,
-            Err(res) => return res,
+        let mut st = match self.handover.take() {
+            Some(st) => st,
+            None => match self.begin_trial() {
+                Ok(st) => st,
+                Err(res) => return res,
+            },
         };
-        for _ in 0..self.cfg.trial_steps {
+        while st.step < st.len {
             if let Err(res) = self.control_step(&mut st, Some(&mut *ctrl), probe.as_deref_mut()) {
                 return res;
             }
@@ -798,7 +826,44 @@ impl Simulator {
                 tr.push(self.trace_row(st.trial, st.step - 1, st.res.distance_m));
             }
         }
+        if self.cfg.window == crate::Window::Handover {
+            self.begin_handover(&st, ctrl, trace);
+        }
         st.res
+    }
+
+    /// The release's hand-over: the next window starts where this one was measured, in the
+    /// middle of a control cycle, and `ctrl` (this window's controller) still runs it up to and
+    /// including its first decision; the next controller takes over from there. A fault on
+    /// the way drops the begun window (the next trial then starts a new cycle, as the first).
+    fn begin_handover(
+        &mut self,
+        done: &TrialState,
+        ctrl: &mut dyn Controller,
+        mut trace: Option<&mut Vec<TraceRow>>,
+    ) {
+        let cycle = self.cfg.cycle_steps();
+        let Ok(mut next) = self.begin_trial() else {
+            return;
+        };
+        next.phase0 = (done.phase0 + done.len) % cycle;
+        next.len = self.cfg.window_steps();
+        loop {
+            let c = (next.step + next.phase0) % cycle;
+            if self
+                .control_step(&mut next, Some(&mut *ctrl), None)
+                .is_err()
+            {
+                return;
+            }
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.push(self.trace_row(next.trial, next.step - 1, next.res.distance_m));
+            }
+            if c + 1 == self.cfg.read_steps || next.step >= next.len {
+                break;
+            }
+        }
+        self.handover = Some(next);
     }
 
     /// The start of a trial: the mode's reset (or continuous mode's tip reset and recentring),
@@ -874,6 +939,8 @@ impl Simulator {
             res,
             step: 0,
             contact_steps: vec![0; self.lay.foot_geom.len()],
+            phase0: 0,
+            len: self.cfg.trial_steps,
         })
     }
 
@@ -895,7 +962,7 @@ impl Simulator {
         let f_hz = self.cfg.frequency_hz;
         let cdt = self.cfg.control_dt_s;
         let res = &mut st.res;
-        let c = step % cycle;
+        let c = (step + st.phase0) % cycle;
         read_angles(&self.data, &self.lay, &mut self.start);
         if c >= read {
             let t = self.data.time();
@@ -1125,6 +1192,7 @@ impl Simulator {
             sensor_rng: self.sensor_rng.clone(),
             condition_rng: self.condition_rng.clone(),
             delayed: self.delayed.clone(),
+            handover: self.handover.clone(),
         }
     }
 
@@ -1217,6 +1285,7 @@ impl Simulator {
         self.sensor_rng = s.sensor_rng.clone();
         self.condition_rng = s.condition_rng.clone();
         self.delayed = s.delayed.clone();
+        self.handover = s.handover.clone();
         // A snapshot of a build before latency existed has no readings: as at the start.
         if self.cfg.latency_steps > 0 && self.delayed.is_empty() {
             self.fill_delay();

@@ -283,6 +283,7 @@ mod tests {
             torso_half_size: None,
             foot_radius_m: 0.1,
             reset_when_tipped: false,
+            joint_sign: vec![1.0; motors.len()],
         }
     }
 

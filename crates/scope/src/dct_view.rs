@@ -33,6 +33,11 @@ pub const THRESHOLDS: [f64; 2] = [0.90, 0.95];
 /// Why the pictures cannot be made.
 #[derive(Debug, thiserror::Error)]
 pub enum DctViewError {
+    /// A trace of hand-over windows: its steps are not aligned with the control cycle.
+    #[error(
+        "sim.window = \"handover\": dct-view rebuilds the history from traces of window = \"trial\" only (a hand-over window starts mid-cycle)"
+    )]
+    Handover,
     /// The trace has no sensor step (it is shorter than one read phase).
     #[error("the trace has no pose-sensor step (needs a row with step % {cycle} == {read_step})")]
     NoFrames {
@@ -87,10 +92,18 @@ pub fn pose_history_from_trace(
     trace: &Trace,
     cfg: &SimConfig,
 ) -> Result<TracedHistory, DctViewError> {
+    if cfg.window == scope_sim::Window::Handover {
+        return Err(DctViewError::Handover);
+    }
     let cycle = cfg.cycle_steps().max(1);
     let read_step = cfg.read_steps.max(1) - 1;
     let joints = trace.roles.len().max(1);
-    let mut history = PoseHistory::new(trace.legs.len(), 3 * joints, cfg.history_frames);
+    let mut history = PoseHistory::with_layout(
+        trace.legs.len(),
+        3 * joints,
+        cfg.history_frames,
+        cfg.history_layout,
+    );
     let mut sensor = PoseSensor::new();
     let mut clock_s = 0.0;
     let mut frames_taken = 0;
@@ -99,7 +112,12 @@ pub fn pose_history_from_trace(
     for (i, row) in trace.rows.iter().enumerate() {
         // A reset-mode trial starts as a fresh simulator: empty history, new sensor and clock.
         if cfg.mode == scope_sim::TrialMode::Reset && Some(row.trial) != trial {
-            history = PoseHistory::new(trace.legs.len(), 3 * joints, cfg.history_frames);
+            history = PoseHistory::with_layout(
+                trace.legs.len(),
+                3 * joints,
+                cfg.history_frames,
+                cfg.history_layout,
+            );
             sensor = PoseSensor::new();
             clock_s = 0.0;
             trial = Some(row.trial);

@@ -84,8 +84,9 @@ use scope::config::{Config, TrialMode};
 /// flags.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct ConfigArgs {
-    /// A compiled-in preset: `paper` (the paper's protocol), `quick` (minutes) or
-    /// `physics-16ms` (the first reproduction's physics).
+    /// A compiled-in preset: `paper` (the paper's protocol), `quick` (minutes),
+    /// `physics-16ms` (the first reproduction's physics) or `release` (`paper` with the
+    /// authors' release's coxa sign, history layout and hand-over window).
     #[arg(long)]
     pub preset: Option<String>,
     /// A TOML config file (any subset of the fields of `scope config show`), layered over the

@@ -9,7 +9,7 @@ use scope::physics_check::{self, CheckOptions};
 /// Arguments of `scope physics-check`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// A built-in preset as the base (paper, quick, physics-16ms); its [sim] table is checked.
+    /// A built-in preset as the base (paper, quick, physics-16ms, release); its [sim] table is checked.
     #[arg(long, value_name = "NAME")]
     preset: Option<String>,
     /// TOML config files layered over the preset, in order; their [sim] tables are checked.

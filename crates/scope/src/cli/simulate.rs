@@ -50,7 +50,7 @@ pub struct Args {
     /// Experiment configs (TOML) layered over the preset, in order; the [sim] table is used.
     #[arg(long, value_name = "F.toml")]
     config: Vec<PathBuf>,
-    /// A built-in preset (paper, quick, physics-16ms); its [sim] table is used.
+    /// A built-in preset (paper, quick, physics-16ms, release); its [sim] table is used.
     #[arg(long, value_name = "NAME")]
     preset: Option<String>,
     /// Override sim.physics_dt_s (the physics substep, must divide the 32 ms control step).
