@@ -209,3 +209,90 @@ def test_push_progress_splits_the_displacement_and_a_pair_cancels_the_slide(tmp_
     assert abs(r["kick-left"]["along"] - (9.0 - 2.4) / 10.0) < 1e-12
     assert abs(r["kick-left"]["across"] - 3.0 * 0.6) < 1e-12
     assert abs(r["kick (pair)"]["pair_along"] - 0.9) < 1e-12
+
+
+def fidelity_tree(root: Path, arms):
+    """A fake fidelity run tree: `arms` maps an arm to (method, window, [per-run (M, best)]).
+    Each run logs generation 0 (one genome at `best`) and generations 1801-2000 whose children
+    average M over 1901-2000 (and 0 before, which M must not see); one later generation at
+    99 m, which neither measure at 2000 may see."""
+    names = list(arms)
+    (root / "experiment.toml").write_text(f"arms = {json.dumps(names)}\nruns = 3\n")
+    for arm, (method, window, runs) in arms.items():
+        (root / arm).mkdir()
+        sim = f'\n[sim]\nwindow = "{window}"\n' if window != "trial" else ""
+        (root / arm / "arm.toml").write_text(f'[run]\nmethod = "{method}"\n{sim}')
+        for i, (m, best) in enumerate(runs):
+            d = root / arm / f"run-{i}"
+            d.mkdir()
+            with open(d / "evaluations.csv", "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["Generation", "Individual", "DistanceDifference"])
+                w.writerow([0, 0, best])
+                for g in range(1801, 2001):
+                    # The two children straddle M (mean M), inside the window only.
+                    lo, hi = (m - 0.5, m + 0.5) if g > 1900 else (0.0, 0.0)
+                    w.writerow([g, 0, lo])
+                    w.writerow([g, 1, hi])
+                w.writerow([2001, 0, 99.0])
+
+
+def fidelity(tree: Path, *args):
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts/fidelity.py"), str(tree), *args],
+        check=True, capture_output=True, text=True, env=env,
+    )
+
+
+def test_fidelity_measures_scaling_and_the_bound_before_the_family_is_complete(tmp_path):
+    fidelity_tree(tmp_path, {
+        "scope": ("scope", "trial", [(9.0, 12.0), (7.0, 11.0), (11.0, 13.0)]),
+        "scope-release": ("scope", "handover", [(12.0, 15.0), (13.0, 16.0), (14.0, 17.0)]),
+    })
+    r = json.loads(fidelity(tmp_path).stdout)
+    s, rel = r["arms"]["scope"], r["arms"]["scope-release"]
+    assert all(abs(a - b) < 1e-9 for a, b in zip(s["M"], (9.0, 7.0, 11.0))), s["M"]
+    assert s["best"] == [12.0, 11.0, 13.0]  # gen 0's genome is the best; 99 m after 2000 is not
+    assert s["below_8m"] == 1 and rel["below_8m"] == 0
+    # The trial window's arm is compared with the authors' 12.48 m scaled by 470/490.
+    assert abs(s["authors"] - 12.48 * 470 / 490) < 1e-12 and s["authors_scaled"]
+    assert rel["authors"] == 12.48 and not rel["authors_scaled"]
+    assert abs(rel["ratio"] - 13.0 / 12.48) < 1e-9
+    lo, hi = rel["ratio_ci"]
+    assert 12.0 / 12.48 - 1e-9 <= lo <= rel["ratio"] <= hi <= 14.0 / 12.48 + 1e-9
+    # One contrast of the six: every scope-release M beats every scope M, so the exact
+    # two-sided p is 2 / C(6, 3) = 0.1, and before the family is complete the bound is 6p.
+    (c,) = r["contrasts"]
+    assert (c["a"], c["b"]) == ("scope-release", "scope")
+    assert abs(c["p"] - 0.1) < 1e-12 and abs(c["p_bound"] - 0.6) < 1e-12
+    assert abs(c["diff_means"] - 4.0) < 1e-9 and c["cliffs_delta"] == 1.0
+    # Bootstrapped with a fixed seed: the same numbers twice.
+    assert fidelity(tmp_path).stdout == fidelity(tmp_path).stdout
+
+
+def test_fidelity_holm_over_the_whole_family_and_refuses_unfinished_runs(tmp_path):
+    arms = {}
+    for k, a in enumerate(["scope", "scope-sign", "scope-window", "scope-history", "scope-release"]):
+        arms[a] = ("scope", "trial", [(9.0 + k + 0.1 * i, 12.0 + k) for i in range(3)])
+    for k, a in enumerate(["raw", "raw-sign", "raw-release"]):
+        arms[a] = ("raw", "trial", [(8.0 + k + 0.1 * i, 10.0) for i in range(3)])
+    fidelity_tree(tmp_path, arms)
+    r = json.loads(fidelity(tmp_path).stdout)
+    assert len(r["contrasts"]) == 6
+    for c in r["contrasts"]:
+        assert "p_holm" in c and "p_bound" not in c
+        assert abs(c["p"] - 0.1) < 1e-12  # each arm's runs all lie above its control's
+        assert abs(c["p_holm"] - 0.6) < 1e-12  # six equal p: Holm multiplies each by 6
+    # The raw arms are compared with the authors' baseline curve.
+    assert abs(r["arms"]["raw"]["authors"] - 10.19 * 470 / 490) < 1e-12
+    # A run short of generation 2000 is an error, unless --partial skips it.
+    short = tmp_path / "raw" / "run-0" / "evaluations.csv"
+    short.write_text("Generation,Individual,DistanceDifference\n0,0,1.0\n")
+    failed = subprocess.run(
+        [sys.executable, str(ROOT / "scripts/fidelity.py"), str(tmp_path)],
+        capture_output=True, text=True, env=dict(os.environ, SCOPE_BIN=scope_bin()),
+    )
+    assert failed.returncode != 0 and "has not reached generation 2000" in failed.stderr
+    r = json.loads(fidelity(tmp_path, "--partial").stdout)
+    assert r["arms"]["raw"]["runs"] == ["run-1", "run-2"]

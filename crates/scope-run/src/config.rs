@@ -764,6 +764,51 @@ mod tests {
     }
 
     #[test]
+    fn the_release_preset_is_the_paper_with_the_releases_three_conventions() {
+        let mut want = Config::default();
+        want.sim.coxa_sign = scope_sim::CoxaSign::Release;
+        want.sim.history_layout = scope_sim::HistoryLayout::Release;
+        want.sim.window = scope_sim::Window::Handover;
+        assert_eq!(Config::preset("release").unwrap(), want);
+        // Defaults are not written, so every existing config keeps its text and hash.
+        let text = Config::default().to_toml();
+        for f in ["coxa_sign", "history_layout", "window"] {
+            assert!(!text.contains(f), "{f} in the default config's TOML");
+        }
+        let rel = Config::preset("release").unwrap();
+        assert_ne!(rel.hash(), Config::default().hash());
+        assert_eq!(Config::from_toml(&rel.to_toml(), "r").unwrap(), rel);
+    }
+
+    #[test]
+    fn a_bad_convention_value_is_one_line_naming_the_field_and_the_choices() {
+        for (field, good) in [
+            ("coxa_sign", "mirrored, release"),
+            ("history_layout", "fifty, release"),
+            ("window", "trial, handover"),
+        ] {
+            let text = format!("[sim]\n{field} = \"sideways\"\n");
+            let msg = Config::from_toml(&text, "x.toml").unwrap_err().to_string();
+            let (a, b) = good.split_once(", ").unwrap();
+            assert!(
+                msg.contains(field)
+                    && msg.contains("sideways")
+                    && msg.contains(a)
+                    && msg.contains(b),
+                "{msg}"
+            );
+            assert!(!msg.contains('\n'), "{msg}");
+        }
+        let mut c = Config::preset("release").unwrap();
+        c.sim.mode = TrialMode::Reset;
+        let msg = c.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("sim.window") && msg.contains("continuous"),
+            "{msg}"
+        );
+    }
+
+    #[test]
     fn presets_validate() {
         for (name, _) in PRESETS {
             Config::preset(name).unwrap().validate().unwrap();

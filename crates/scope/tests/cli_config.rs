@@ -64,6 +64,39 @@ fn config_show_prints_the_resolved_preset_with_overrides() {
 }
 
 #[test]
+fn config_show_names_the_release_conventions_whether_written_or_not() {
+    // Under paper the three switches hold their defaults: not in the TOML (the hash of every
+    // existing config is unchanged) but listed in the closing comment.
+    let (code, out, err) = scope(&["config", "show", "--preset", "paper"]);
+    assert_eq!(code, 0, "{err}");
+    let (toml_part, comment) = out
+        .split_once("\n# [sim] defaults not written")
+        .expect(&out);
+    for f in ["coxa_sign", "history_layout", "window ="] {
+        assert!(!toml_part.contains(f), "{f} written under paper: {out}");
+        assert!(comment.contains(f), "{f} not listed: {out}");
+    }
+    // Under release they are written, and the comment is gone.
+    let (code, out, err) = scope(&["config", "show", "--preset", "release"]);
+    assert_eq!(code, 0, "{err}");
+    for line in [
+        "coxa_sign = \"release\"",
+        "history_layout = \"release\"",
+        "window = \"handover\"",
+    ] {
+        assert!(out.contains(line), "{line} missing: {out}");
+    }
+    assert!(!out.contains("defaults not written"), "{out}");
+    // And the printout reads back as the same config.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("r.toml");
+    std::fs::write(&cfg, &out).unwrap();
+    let (code, again, err) = scope(&["config", "show", "--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(again, out);
+}
+
+#[test]
 fn unknown_field_is_a_one_line_error() {
     let (code, err) = evolve_with("[ga]\npopulaton = 10\n");
     assert_one_line_error(code, &err, &["populaton", "line 2"]);

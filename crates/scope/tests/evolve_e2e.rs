@@ -109,6 +109,33 @@ fn resumed_run_equals_uninterrupted_in_continuous_mode() {
 }
 
 #[test]
+fn a_run_under_the_release_conventions_resumes_bit_identically() {
+    // The hand-over window carries a begun window (and the predecessor's decision) across a
+    // checkpoint; 150 steps is not a whole number of cycles, so later windows start mid-cycle.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = tiny(TrialMode::Continuous, Method::Scope);
+    cfg.sim.trial_steps = 150;
+    cfg.sim.coxa_sign = scope_sim::CoxaSign::Release;
+    cfg.sim.history_layout = scope_sim::HistoryLayout::Release;
+    cfg.sim.window = scope_sim::Window::Handover;
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_plain(&cfg, &a);
+    run_interrupted(&cfg, &b, 3);
+    assert_same_files(&a, &b);
+    // ...and the conventions changed the run.
+    let mut plain = cfg.clone();
+    plain.sim.coxa_sign = scope_sim::CoxaSign::Mirrored;
+    plain.sim.history_layout = scope_sim::HistoryLayout::Fifty;
+    plain.sim.window = scope_sim::Window::Trial;
+    let c = tmp.path().join("c");
+    run_plain(&plain, &c);
+    assert_ne!(
+        fs::read(a.join("evaluations.csv")).unwrap(),
+        fs::read(c.join("evaluations.csv")).unwrap()
+    );
+}
+
+#[test]
 fn resumed_run_equals_uninterrupted_in_reset_mode() {
     resume_equals_uninterrupted(TrialMode::Reset, Method::Raw);
 }
