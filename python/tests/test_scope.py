@@ -69,6 +69,30 @@ def test_config_basics_and_errors_name_the_field():
         cfg.with_overrides([("run", 1)])
 
 
+def test_the_release_preset_is_the_paper_with_the_releases_conventions():
+    rel = scope.Config.preset("release")
+    want = scope.Config.preset("paper").with_overrides(
+        {"sim": {"coxa_sign": "release", "history_layout": "release", "window": "handover"}}
+    )
+    assert rel == want and rel != scope.Config.preset("paper")
+    text = rel.to_toml()
+    for line in ('coxa_sign = "release"', 'history_layout = "release"', 'window = "handover"'):
+        assert line in text, text
+    with pytest.raises(ValueError, match="coxa_sign"):
+        rel.with_overrides({"sim": {"coxa_sign": "sideways"}})
+    with pytest.raises(ValueError, match="sim.window"):
+        rel.with_overrides({"sim": {"mode": "reset"}})
+    # Continuous-mode evaluations under the hand-over window (every one after the first spans
+    # 490 steps and starts with the predecessor's decision): reproducible from a fresh
+    # evaluator, and not the paper preset's numbers (the Rust tests pin the window itself).
+    cfg = short(rel, steps=150)
+    g = np.random.default_rng(3).uniform(-1, 1, size=(3, cfg.genome_len))
+    a = scope.Evaluator(cfg, jobs=1).evaluate(g)
+    np.testing.assert_array_equal(a, scope.Evaluator(cfg, jobs=1).evaluate(g))
+    b = scope.Evaluator(short(scope.Config.preset("paper"), steps=150), jobs=1).evaluate(g)
+    assert not np.array_equal(a, b)
+
+
 def test_reset_mode_evaluation_is_the_clis_trial_bit_for_bit():
     out = subprocess.run(
         [scope_bin(), "simulate", "--genome", str(BEST), "--mode", "reset", "--trials", "1"],

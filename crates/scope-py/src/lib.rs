@@ -500,7 +500,7 @@ impl EnvCore {
         let mut cfg = cfg.clone();
         cfg.run.seed = seed;
         // An episode is one trial from the keyframe.
-        cfg.sim.mode = scope_sim::TrialMode::Reset;
+        cfg.sim.set_mode(scope_sim::TrialMode::Reset);
         let setup = RunSetup::resolve(&cfg).map_err(|e| e.to_string())?;
         let sim = setup.simulator().map_err(|e| e.to_string())?;
         let policy = setup.policy().map_err(|e| e.to_string())?;

@@ -362,6 +362,19 @@ impl SimConfig {
         self.read_steps + self.track_steps
     }
 
+    /// Sets the trial mode. Reset mode also sets `window = "trial"`: a trial that starts from
+    /// the keyframe has no predecessor to hand over from, so its measured window is its own.
+    /// (Every tool that derives a reset-mode config, such as the robustness suites, the
+    /// physics check's isolated trials, `--mode reset` or Python's environment, goes through
+    /// here, so a `release` genome evaluates in reset mode instead of being refused; a config
+    /// file that asks for both is still refused by `validate`.)
+    pub fn set_mode(&mut self, mode: TrialMode) {
+        self.mode = mode;
+        if mode == TrialMode::Reset {
+            self.window = Window::Trial;
+        }
+    }
+
     /// Control steps an evaluation after the first spans: `trial_steps`, or with
     /// `window = "handover"` the whole cycles that cover it, `cycle · ⌈trial_steps / cycle⌉`
     /// (490 for the defaults).
@@ -652,6 +665,24 @@ mod tests {
                 .to_string()
                 .contains("sim.tip_threshold = 2")
         );
+    }
+
+    #[test]
+    fn reset_mode_takes_the_trials_own_window_and_continuous_keeps_it() {
+        let mut c = SimConfig {
+            window: Window::Handover,
+            ..SimConfig::default()
+        };
+        assert_eq!(c.window_steps(), 490);
+        c.set_mode(TrialMode::Continuous);
+        assert_eq!(c.window, Window::Handover);
+        c.set_mode(TrialMode::Reset);
+        assert_eq!((c.mode, c.window), (TrialMode::Reset, Window::Trial));
+        assert!(c.validate().is_ok());
+        assert_eq!(c.window_steps(), c.trial_steps);
+        // Asked for both at once (a file, not set_mode), it is refused.
+        c.window = Window::Handover;
+        assert!(c.validate().unwrap_err().to_string().contains("window"));
     }
 
     #[test]

@@ -396,6 +396,15 @@ struct PartResult {
     cpu_s: f64,
 }
 
+/// The setting in reset mode for the check's isolated trials (the gaits, standing, the stand
+/// gait; `SimConfig::set_mode`: their window is the trial's own, the continuous-mode
+/// populations keep a hand-over window).
+fn isolated(sim_cfg: &SimConfig) -> SimConfig {
+    let mut cfg = sim_cfg.clone();
+    cfg.set_mode(TrialMode::Reset);
+    cfg
+}
+
 /// Runs `trials` reset-mode trials of `ctrl`.
 fn reset_trials(
     sim_cfg: &SimConfig,
@@ -403,10 +412,7 @@ fn reset_trials(
     ctrl: &mut dyn Controller,
     trials: usize,
 ) -> Result<TrialsStats, CheckError> {
-    let cfg = SimConfig {
-        mode: TrialMode::Reset,
-        ..sim_cfg.clone()
-    };
+    let cfg = isolated(sim_cfg);
     let mut sim = Simulator::new(&cfg).map_err(sim_err)?;
     let mut dist = 0.0;
     let (mut faults, mut tipped) = (0, 0);
@@ -479,10 +485,7 @@ fn population(
 /// One reset-mode trial of the stand gait (every joint to the middle of its control range):
 /// the body height at the end and the feet on the ground.
 fn stand_gait(sim_cfg: &SimConfig) -> Result<(f64, [usize; 2]), CheckError> {
-    let cfg = SimConfig {
-        mode: TrialMode::Reset,
-        ..sim_cfg.clone()
-    };
+    let cfg = isolated(sim_cfg);
     let mut sim = Simulator::new(&cfg).map_err(sim_err)?;
     let mut stand = sim.robot().stand_gait();
     let mut trace = Vec::new();
@@ -499,10 +502,7 @@ fn stand_gait(sim_cfg: &SimConfig) -> Result<(f64, [usize; 2]), CheckError> {
 
 /// Holds the keyframe for 5 s (reset mode) and returns the mean body height of the last second.
 fn standing_height(sim_cfg: &SimConfig) -> Result<f64, CheckError> {
-    let cfg = SimConfig {
-        mode: TrialMode::Reset,
-        ..sim_cfg.clone()
-    };
+    let cfg = isolated(sim_cfg);
     let mut sim = Simulator::new(&cfg).map_err(sim_err)?;
     let steps_1s = (1.0 / cfg.control_dt_s).round() as usize;
     if let Some(f) = sim.hold(4 * steps_1s) {

@@ -213,6 +213,8 @@ impl Suite {
         let mut over = toml::Table::new();
         let mut sim = cond.sim.clone();
         sim.insert("mode".into(), toml::Value::String("reset".into()));
+        // As `SimConfig::set_mode`: a reset trial is measured over its own window.
+        sim.insert("window".into(), toml::Value::String("trial".into()));
         over.insert("sim".into(), toml::Value::Table(sim));
         merge_tables(&mut t, &over);
         let cfg = Config::from_table(t, &format!("condition {}", cond.name)).map_err(err)?;
@@ -315,6 +317,21 @@ sim = { damage = [ { leg = "RM", kind = "missing" } ] }
         let missing = s.condition_config(&base, &s.conditions[2]).unwrap();
         assert_eq!(missing.sim.damage[0].kind, scope_sim::DamageKind::Missing);
         assert!(!is_random(&missing.sim));
+    }
+
+    #[test]
+    fn a_release_genome_is_evaluated_in_reset_mode_over_its_own_trial() {
+        // A genome evolved under `release` (hand-over windows, continuous mode): its conditions
+        // are reset-mode trials, so the window becomes the trial's own, and nothing else moves.
+        let s = Suite::from_toml(OK, "t.toml").unwrap();
+        let base = Config::preset("release").unwrap();
+        let flat = s.condition_config(&base, &s.conditions[0]).unwrap();
+        assert_eq!(flat.sim.window, scope_sim::Window::Trial);
+        let mut expect = base.clone();
+        expect.sim.set_mode(scope_sim::TrialMode::Reset);
+        assert_eq!(flat, expect);
+        assert_eq!(flat.sim.coxa_sign, scope_sim::CoxaSign::Release);
+        assert_eq!(flat.sim.history_layout, scope_sim::HistoryLayout::Release);
     }
 
     #[test]

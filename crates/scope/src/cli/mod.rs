@@ -99,7 +99,8 @@ pub struct ConfigArgs {
     /// Generations after the initial population.
     #[arg(long)]
     pub generations: Option<u64>,
-    /// Trial mode: `continuous` (the paper's: one robot, never reset) or `reset`.
+    /// Trial mode: `continuous` (the paper's: one robot, never reset) or `reset` (which also
+    /// sets sim.window = "trial": a reset trial has no predecessor to hand over from).
     #[arg(long, value_parser = parse_mode)]
     pub mode: Option<TrialMode>,
     /// Checkpoint every this many generations.
@@ -160,7 +161,7 @@ impl ConfigArgs {
             cfg.run.generations = g;
         }
         if let Some(m) = self.mode {
-            cfg.sim.mode = m;
+            cfg.sim.set_mode(m);
         }
         if let Some(c) = self.checkpoint_every {
             cfg.run.checkpoint_every = c;

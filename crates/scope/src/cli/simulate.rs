@@ -161,10 +161,10 @@ fn sim_config(a: &Args, source: &Source) -> anyhow::Result<SimConfig> {
         SimConfig::default()
     };
     if let Some(m) = a.mode {
-        cfg.mode = match m {
+        cfg.set_mode(match m {
             ModeArg::Continuous => TrialMode::Continuous,
             ModeArg::Reset => TrialMode::Reset,
-        };
+        });
     }
     if let Some(dt) = a.physics_dt {
         cfg.physics_dt_s = dt;
