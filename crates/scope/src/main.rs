@@ -60,6 +60,18 @@ enum Command {
 }
 
 fn main() {
+    // A closed pipe ends the process quietly, as it does `cat` or `seq`: Rust's runtime ignores
+    // SIGPIPE, so a write to a pipe whose reader has gone (`scope … | head -c 300`) fails and
+    // `println!` panics ("failed printing to stdout: Broken pipe") with a backtrace. The
+    // default disposition lets the kernel end the process at that write instead (exit status
+    // 141 in a shell), on any stream and any thread. The CLI writes to no pipe or socket of its
+    // own, so nothing else is affected; a run killed so resumes from its last checkpoint, as
+    // after any other kill.
+    // SAFETY: at the start of `main`, before any thread exists; SIG_DFL is a valid disposition.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Dct(a) => cli::dct::run(a),
