@@ -496,11 +496,13 @@ impl Config {
 
     /// Reads a config from a TOML table (a merge of layers); `source_name` names it in errors.
     pub fn from_table(table: toml::Table, source_name: &str) -> Result<Config, ConfigError> {
-        toml::Value::Table(table)
+        toml::Value::Table(table.clone())
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::Parse {
                 source_name: source_name.to_string(),
-                message: e.message().split_whitespace().collect::<Vec<_>>().join(" "),
+                message: table_error_field(&table).unwrap_or_else(|| {
+                    e.message().split_whitespace().collect::<Vec<_>>().join(" ")
+                }),
             })
     }
 
@@ -718,6 +720,34 @@ pub fn merge_tables(base: &mut toml::Table, over: &toml::Table) {
 }
 
 /// Folds a TOML parse error onto one line: ``line L (`the line`): message``.
+/// The error of reading `table` as a config, naming the field: serde's errors from a table
+/// carry no place ("unknown variant `sideways`"), but the same table written as TOML and read
+/// back gives the error a span, hence its table header and key (`sim.coxa_sign = "sideways":
+/// unknown variant …`). None if the table reads (or cannot be written) as text.
+fn table_error_field(table: &toml::Table) -> Option<String> {
+    let text = toml::to_string(table).ok()?;
+    let e = toml::from_str::<Config>(&text).err()?;
+    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    let start = e.span()?.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let header = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(['[', ']']).to_string());
+    if line.starts_with('[') {
+        return Some(format!("[{}]: {msg}", line.trim_matches(['[', ']'])));
+    }
+    let (key, value) = line.split_once('=').map(|(k, v)| (k.trim(), v.trim()))?;
+    let path = match header {
+        Some(h) => format!("{h}.{key}"),
+        None => key.to_string(),
+    };
+    Some(format!("{path} = {value}: {msg}"))
+}
+
 fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
     match e.span() {
@@ -755,6 +785,32 @@ mod tests {
         assert!(!sim["terrain"].as_table().unwrap().contains_key("height_m"));
         let sel = base["compression"]["selection"].as_table().unwrap();
         assert!(!sel.contains_key("k"), "{sel:?}");
+    }
+
+    #[test]
+    fn a_bad_value_in_a_table_names_its_field() {
+        let base = Config::default().to_table().unwrap();
+        for (over, want) in [
+            (
+                "[sim]\ncoxa_sign = \"sideways\"\n",
+                "sim.coxa_sign = \"sideways\": unknown variant `sideways`",
+            ),
+            ("[run]\nseed = -1\n", "run.seed = -1: invalid value"),
+            (
+                "[sim.push]\nforce_n = \"big\"\n",
+                "sim.push.force_n = \"big\": invalid type",
+            ),
+        ] {
+            let mut t = base.clone();
+            merge_tables(&mut t, &toml::from_str(over).unwrap());
+            let e = Config::from_table(t, "overrides").unwrap_err().to_string();
+            assert!(e.contains(want), "{over}: {e}");
+        }
+        // A good table still reads, to the same config.
+        assert_eq!(
+            Config::from_table(base, "defaults").unwrap(),
+            Config::default()
+        );
     }
 
     #[test]
