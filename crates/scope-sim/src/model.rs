@@ -286,7 +286,11 @@ pub(crate) fn load(cfg: &SimConfig) -> Result<(Box<MjModel>, Layout), SimError> 
                 return Err(load_err("the path contains a NUL byte".into()));
             }
             if !p.is_file() {
-                return Err(load_err("no such file".into()));
+                // A typo of a built-in name lands here too: say which names there are.
+                return Err(load_err(format!(
+                    "no such file, nor a built-in model ({})",
+                    builtin_model_names()
+                )));
             }
             if flat {
                 MjModel::from_xml(p)

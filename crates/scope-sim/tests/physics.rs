@@ -313,7 +313,7 @@ fn a_users_model_loads_by_path_and_bad_models_give_one_line_errors() {
     assert!(matches!(e, SimError::ModelLoad { .. }));
     assert_eq!(
         e.to_string(),
-        "cannot load the robot model /nonexistent/robot.xml: no such file"
+        "cannot load the robot model /nonexistent/robot.xml: no such file, nor a built-in model (mantis, mantis-16ms, quadruped)"
     );
 
     let broken = temp_model("broken", "<mujoco><worldbody><body></worldbody></mujoco>");
