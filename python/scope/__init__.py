@@ -35,7 +35,7 @@ if getattr(_mujoco, "__version__", None) != _MUJOCO:
         f"is installed: pip install mujoco=={_MUJOCO}"
     )
 
-from . import _scope  # noqa: E402
+from . import _args, _scope  # noqa: E402
 from ._runs import load_runs  # noqa: E402
 
 if _scope.mujoco_version() != _MUJOCO:  # pragma: no cover - a build/packaging mismatch
@@ -82,10 +82,7 @@ class Config:
         ``{"run": {"method": "raw"}, "sim": {"mode": "reset"}}``; validated."""
         if not isinstance(overrides, Mapping):
             raise TypeError(f"overrides: a dict of config tables, not {type(overrides).__name__}")
-        try:
-            text = _json.dumps(overrides, allow_nan=False)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"overrides: {e}") from e
+        text = _json.dumps(_args.plain(overrides, ""), allow_nan=False)
         return Config(self._c.with_overrides_json(text))
 
     @property
@@ -149,7 +146,10 @@ def compress(x: "_np.ndarray", k1: int, k2: int) -> "_np.ndarray":
         raise TypeError(f"x: dtype {a.dtype}, need float64")
     if a.ndim != 2:
         raise ValueError(f"x: {a.ndim} dimensions, need 2 (N, M)")
-    return _scope.compress(_np.ascontiguousarray(a), int(k1), int(k2))
+    n, m = a.shape
+    k1 = _args.integer("k1", k1, 1, max(n, 1), f"1 to N = {n} (x's rows)")
+    k2 = _args.integer("k2", k2, 1, max(m, 1), f"1 to M = {m} (x's columns)")
+    return _scope.compress(_np.ascontiguousarray(a), k1, k2)
 
 
 def _genomes(genomes: Any) -> "_np.ndarray":
@@ -173,12 +173,13 @@ class Evaluator:
     trial to trial, as the CLI's run does: genome ``i`` of a batch goes to simulator
     ``i % jobs``, each in order, so results are deterministic for a given ``jobs``.
     ``seed`` overrides the config's ``run.seed`` (the sensor-noise and condition streams).
+    ``jobs``: threads, every core when None or -1 (joblib's convention).
     """
 
     def __init__(self, config: Config, jobs: Optional[int] = None, seed: Optional[int] = None):
         if not isinstance(config, Config):
             raise TypeError(f"config: a scope.Config, not {type(config).__name__}")
-        self._e = _scope.Evaluator(config._c, jobs, seed)
+        self._e = _scope.Evaluator(config._c, _args.jobs(jobs), _args.seed("seed", seed))
         self.config = config
 
     @property

@@ -38,7 +38,7 @@ try:
 except ImportError as _e:  # pragma: no cover
     raise ImportError("scope.envs needs gymnasium: pip install 'gymnasium>=1.0'") from _e
 
-from . import Config, _scope
+from . import Config, _args, _scope
 
 
 def _config(model: Optional[str], xml_file: Optional[str], config: Optional[Config], overrides: Optional[dict]) -> Config:
@@ -76,8 +76,9 @@ class MantisEnv(gym.Env):
         self.max_steps = self._env.max_steps
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None) -> Tuple[np.ndarray, Dict[str, Any]]:
+        seed = _args.seed("seed", seed)
         super().reset(seed=seed)
-        obs = self._env.reset(None if seed is None else int(seed))
+        obs = self._env.reset(seed)
         return obs, {"distance_m": 0.0, "step": 0, "frame": False, "fault": ""}
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
@@ -107,18 +108,20 @@ class MantisVectorEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode = {render_mode!r}: scope's environments do not render")
         self.config = _config(model, xml_file, config, overrides)
-        self._env = _scope.VecEnv(self.config._c, int(num_envs), obs, 0, jobs)
+        num_envs = _args.integer("num_envs", num_envs, 1, 2**20, "1 to 2^20 robots")
+        self._env = _scope.VecEnv(self.config._c, num_envs, obs, 0, _args.jobs(jobs))
         one = _scope.Env(self.config._c, obs, 0)
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(one.obs_len,), dtype=np.float64)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(one.action_len,), dtype=np.float64)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        seed = _args.seed("seed", seed)
         if seed is not None:
             self._np_random, _ = gym.utils.seeding.np_random(seed)
-        obs = self._env.reset(None if seed is None else int(seed))
+        obs = self._env.reset(seed)
         return obs, {}
 
     def step(self, actions: Any):

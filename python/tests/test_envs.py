@@ -99,7 +99,7 @@ def test_xml_file_loads_a_users_own_robot_file():
     o2, r2, _, _, _ = episode(gym.make("scope/Mantis-v0", xml_file=str(xml), overrides=over), 4, a)
     np.testing.assert_array_equal(o1, o2)
     assert r1 == r2
-    with pytest.raises(ValueError, match="cannot load the robot model .*no-such-robot.xml"):
+    with pytest.raises(ValueError, match=r"sim.model = .*no-such-robot.xml.*: neither a built-in model .* nor a file"):
         gym.make("scope/Mantis-v0", xml_file=str(xml.with_name("no-such-robot.xml")))
 
 
@@ -115,3 +115,13 @@ def test_an_episode_ends_terminated_not_truncated_when_the_robot_tips_over():
     # Without the shove the same episode runs to its truncation.
     _, _, info, term, trunc = episode(gym.make("scope/Mantis-v0"), 0, np.zeros((470, 54)))
     assert trunc and not term, info
+
+
+def test_bad_integers_are_value_errors_naming_them():
+    with pytest.raises(ValueError, match="num_envs = -1"):
+        gym.make_vec("scope/Mantis-v0", num_envs=-1, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match="jobs = -3"):
+        gym.make_vec("scope/Mantis-v0", num_envs=2, vectorization_mode="vector_entry_point", jobs=-3)
+    env = gym.make("scope/Mantis-v0")
+    with pytest.raises(ValueError, match="seed = -1"):
+        env.reset(seed=-1)

@@ -21,7 +21,39 @@ use scope_run::evolve::{self, Outcome, RunOptions};
 use scope_run::{Eval, RunSetup};
 
 fn value_err(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    PyValueError::new_err(python_advice(&e.to_string()))
+}
+
+/// The run engine's messages advise the command line's flags ("use --force to overwrite it");
+/// a Python caller passes arguments instead, so those words are said as Python.
+fn python_advice(msg: &str) -> String {
+    [
+        ("use --force", "pass force=True"),
+        ("use --resume", "pass resume=True"),
+        ("with --resume", "with resume=True"),
+        ("--force", "force=True"),
+        ("--resume", "resume=True"),
+        ("pass a file with --config", "use Config.from_toml(path)"),
+    ]
+    .iter()
+    .fold(msg.to_string(), |m, (cli, py)| m.replace(cli, py))
+}
+
+/// A config made in Python, validated, and its `sim.model` checked now rather than when a
+/// simulator first loads it: a typo (`mantsi`) is neither a built-in model nor a file.
+fn checked(inner: RunConfig) -> PyResult<Config> {
+    inner.validate().map_err(value_err)?;
+    if let Some(p) = &inner.sim.model
+        && p.to_str().and_then(scope_sim::builtin_model).is_none()
+        && !p.is_file()
+    {
+        return Err(value_err(format!(
+            "sim.model = {:?}: neither a built-in model ({}) nor a file",
+            p.display().to_string(),
+            scope_sim::builtin_model_names()
+        )));
+    }
+    Ok(Config { inner })
 }
 
 /// A resolved, validated scope configuration (the CLI's `config.toml`).
@@ -42,25 +74,19 @@ impl Config {
     /// A built-in preset: `paper`, `quick`, `physics-16ms` or `release`.
     #[staticmethod]
     fn preset(name: &str) -> PyResult<Config> {
-        let inner = RunConfig::preset(name).map_err(value_err)?;
-        inner.validate().map_err(value_err)?;
-        Ok(Config { inner })
+        checked(RunConfig::preset(name).map_err(value_err)?)
     }
 
     /// A config file (TOML), over the defaults.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Config> {
-        let inner = RunConfig::from_file(&path).map_err(value_err)?;
-        inner.validate().map_err(value_err)?;
-        Ok(Config { inner })
+        checked(RunConfig::from_file(&path).map_err(value_err)?)
     }
 
     /// A config from TOML text.
     #[staticmethod]
     fn from_toml_str(text: &str) -> PyResult<Config> {
-        let inner = RunConfig::from_toml(text, "<string>").map_err(value_err)?;
-        inner.validate().map_err(value_err)?;
-        Ok(Config { inner })
+        checked(RunConfig::from_toml(text, "<string>").map_err(value_err)?)
     }
 
     /// This config with `overrides` (a JSON object of the config's tables, e.g.
@@ -70,9 +96,7 @@ impl Config {
             serde_json::from_str(overrides).map_err(|e| value_err(format!("overrides: {e}")))?;
         let mut t = self.inner.to_table().map_err(value_err)?;
         merge_tables(&mut t, &over);
-        let inner = RunConfig::from_table(t, "overrides").map_err(value_err)?;
-        inner.validate().map_err(value_err)?;
-        Ok(Config { inner })
+        checked(RunConfig::from_table(t, "overrides").map_err(value_err)?)
     }
 
     /// Genes of the policy this config evolves.
@@ -464,7 +488,7 @@ fn evolve_json(
             serde_json::to_string(&s).map_err(|e| PyRuntimeError::new_err(e.to_string()))
         }
         Err(evolve::EvolveError::Interrupted(i)) if stop.load(Ordering::SeqCst) != 0 => {
-            Err(PyKeyboardInterrupt::new_err(i.to_string()))
+            Err(PyKeyboardInterrupt::new_err(python_advice(&i.to_string())))
         }
         Err(e) => Err(value_err(e)),
     }

@@ -1,0 +1,81 @@
+"""What Python code expects of a library: errors it can catch (ValueError naming the field, no
+OverflowError, no command-line advice), numpy arrays as users hold them, picklable objects."""
+
+import numpy as np
+import pytest
+
+import scope
+
+
+def short(steps: int = 60, **sim) -> scope.Config:
+    return scope.Config.preset("paper").with_overrides({"sim": {"trial_steps": steps, "mode": "reset", **sim}})
+
+
+def test_negative_integers_are_value_errors_naming_the_argument():
+    cfg = short()
+    for kwargs, name in (({"jobs": -2}, "jobs = -2"), ({"jobs": 0}, "jobs = 0"), ({"seed": -1}, "seed = -1")):
+        with pytest.raises(ValueError, match=name):
+            scope.Evaluator(cfg, **kwargs)
+    with pytest.raises(ValueError, match="seed = 18446744073709551616"):
+        scope.Evaluator(cfg, seed=2**64)
+    with pytest.raises(TypeError, match="seed: an integer, not float"):
+        scope.Evaluator(cfg, seed=1.5)
+    x = np.zeros((6, 9))
+    with pytest.raises(ValueError, match=r"k1 = -1: allowed 1 to N = 6"):
+        scope.compress(x, -1, 9)
+    with pytest.raises(ValueError, match=r"k2 = 10: allowed 1 to M = 9"):
+        scope.compress(x, 6, 10)
+    # numpy integers are integers.
+    assert scope.compress(x, np.int64(2), np.uint8(3)).shape == (6,)
+    assert scope.Evaluator(cfg, jobs=np.int32(1), seed=np.uint64(2**63)).jobs == 1
+
+
+def test_jobs_minus_one_is_every_core_as_for_joblib():
+    cfg = short()
+    every = scope.Evaluator(cfg).jobs
+    assert every >= 1 and scope.Evaluator(cfg, jobs=-1).jobs == every
+    assert scope.Evaluator(cfg, jobs=1).jobs == 1
+
+
+def test_a_nan_in_an_override_names_its_field():
+    cfg = scope.Config.preset("paper")
+    with pytest.raises(ValueError, match=r"overrides: sim.push.force_n = nan: not a finite number"):
+        cfg.with_overrides({"sim": {"push": {"force_n": float("nan"), "first_s": 1.0}}})
+    with pytest.raises(ValueError, match=r"overrides: sim.physics_dt_s = inf"):
+        cfg.with_overrides({"sim": {"physics_dt_s": np.float64("inf")}})
+    with pytest.raises(TypeError, match=r"overrides: run.seed: object is not a config value"):
+        cfg.with_overrides({"run": {"seed": object()}})
+    # numpy scalars are the numbers they hold.
+    c = cfg.with_overrides({"run": {"seed": np.int64(7)}, "sim": {"trial_steps": np.int32(50)}})
+    assert c.seed == 7 and c == cfg.with_overrides({"run": {"seed": 7}, "sim": {"trial_steps": 50}})
+    # A negative number where the config wants a count names the field too.
+    with pytest.raises(ValueError, match=r"run.seed = -1: invalid value"):
+        cfg.with_overrides({"run": {"seed": -1}})
+
+
+def test_a_model_typo_is_caught_when_the_config_is_made_and_lists_the_built_in_models():
+    cfg = scope.Config.preset("paper")
+    with pytest.raises(ValueError, match=r'sim.model = "mantsi": neither a built-in model \(mantis, mantis-16ms, quadruped\) nor a file'):
+        cfg.with_overrides({"sim": {"model": "mantsi"}})
+    with pytest.raises(ValueError, match="sim.model"):
+        scope.Config.from_toml_str('[sim]\nmodel = "no/such/robot.xml"\n')
+    assert cfg.with_overrides({"sim": {"model": "quadruped"}}).genome_len > 0
+
+
+def test_python_errors_give_python_advice_not_command_line_flags(tmp_path):
+    cfg = scope.Config.preset("paper").with_overrides(
+        {"run": {"generations": 1}, "ga": {"population": 6, "tournament": 4}, "sim": {"trial_steps": 30}}
+    )
+    d = tmp_path / "run"
+    scope.evolve(cfg, d, progress=False)
+    with pytest.raises(ValueError) as e:
+        scope.evolve(cfg, d, progress=False)
+    assert "force=True" in str(e.value) and "--" not in str(e.value), e.value
+    with pytest.raises(ValueError) as e:
+        scope.evolve(cfg.with_overrides({"run": {"seed": 9}}), d, resume=True, progress=False)
+    assert "force=True" in str(e.value) and "--" not in str(e.value), e.value
+    with pytest.raises(ValueError) as e:
+        scope.Config.preset("nope")
+    assert "Config.from_toml" in str(e.value) and "--" not in str(e.value), e.value
+    # force=True does what the message says.
+    assert scope.evolve(cfg, d, force=True, progress=False)["finished"]
