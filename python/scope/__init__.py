@@ -19,7 +19,10 @@ from __future__ import annotations
 
 import json as _json
 from pathlib import Path as _Path
-from typing import Any, Dict, Mapping, Optional, Union
+from typing import TYPE_CHECKING, Any, Dict, Literal, Mapping, Optional, Union, overload
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers only
+    import numpy.typing as _npt
 
 _MUJOCO = "3.17.0"
 
@@ -133,17 +136,16 @@ class Config:
         return hash(self.hash())
 
 
-def compress(x: "_np.ndarray", k1: int, k2: int) -> "_np.ndarray":
-    """The orthonormal 2D DCT-II of ``x`` (float64, shape (N, M)), top-left ``k1 x k2`` block,
-    flattened row-major (as scope-dct and SCOPE's policy inputs).
+def compress(x: Any, k1: int, k2: int) -> "_npt.NDArray[_np.float64]":
+    """The orthonormal 2D DCT-II of ``x`` (shape (N, M); float64, or float32/float16/integer
+    upcast to float64), top-left ``k1 x k2`` block, flattened row-major (as scope-dct and
+    SCOPE's policy inputs).
 
     ``X[u, v] = a(u) b(v) sum_{n,m} x[n, m] cos(pi (2n + 1) u / 2N) cos(pi (2m + 1) v / 2M)``
     with ``a(0) = sqrt(1/N)``, ``a(u>0) = sqrt(2/N)`` (likewise ``b`` with M): scipy's
     ``dctn(x, norm="ortho")[:k1, :k2].ravel()``.
     """
-    a = _np.asarray(x)
-    if a.dtype != _np.float64:
-        raise TypeError(f"x: dtype {a.dtype}, need float64")
+    a = _args.float64("x", x)
     if a.ndim != 2:
         raise ValueError(f"x: {a.ndim} dimensions, need 2 (N, M)")
     n, m = a.shape
@@ -153,9 +155,7 @@ def compress(x: "_np.ndarray", k1: int, k2: int) -> "_np.ndarray":
 
 
 def _genomes(genomes: Any) -> "_np.ndarray":
-    a = _np.asarray(genomes)
-    if a.dtype != _np.float64:
-        raise TypeError(f"genomes: dtype {a.dtype}, need float64")
+    a = _args.float64("genomes", genomes)
     if a.ndim == 1:
         a = a[None, :]
     if a.ndim != 2:
@@ -192,10 +192,21 @@ class Evaluator:
         """Threads."""
         return self._e.jobs
 
-    def evaluate(self, genomes: Any, details: bool = False) -> Union["_np.ndarray", Dict[str, Any]]:
+    @overload
+    def evaluate(self, genomes: Any, details: "Literal[False]" = ...) -> "_npt.NDArray[_np.float64]": ...
+
+    @overload
+    def evaluate(self, genomes: Any, details: "Literal[True]") -> Dict[str, "_np.ndarray"]: ...
+
+    @overload
+    def evaluate(self, genomes: Any, details: bool = ...) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]: ...
+
+    def evaluate(self, genomes: Any, details: bool = False) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]:
         """One 15 s trial per genome.
 
-        ``genomes``: float64 of shape (B, genome_len) (or one genome of shape (genome_len,)).
+        ``genomes``: shape (B, genome_len) (or one genome of shape (genome_len,)), float64;
+        float32, float16 and integer arrays are upcast to float64 (exact), other dtypes
+        (bool, complex, strings, objects) are a ``TypeError``.
         Returns the distances in metres per trial, shape (B,) (0 for a trial the simulator
         stopped as a fault: the fitness the GA is told), or with ``details=True`` a dict of
         arrays: ``distance_m``, ``raw_distance_m``, ``tipped_over``, ``fault``,
@@ -218,16 +229,14 @@ class Simulator:
 
     def run_trial(self, genome: Any = None, params: Any = None) -> Dict[str, Any]:
         """One trial of a genome (the config's policy) or of constant gait ``params`` (phase,
-        amplitude, offset per motor: 54 for the Mantis). Returns ``distance_m``,
+        amplitude, offset per motor: 54 for the Mantis); float64, or float32/integer upcast. Returns ``distance_m``,
         ``tipped_over``, ``fault`` (None or the reason), ``height_min_m``, ``height_max_m``,
         ``dx_m``, ``dy_m`` (the displacement whose length is ``distance_m``), ``rate_clamps``,
         ``limit_clamps``, ``tip_reset``."""
         def vec(name: str, v: Any) -> Optional["_np.ndarray"]:
             if v is None:
                 return None
-            a = _np.asarray(v)
-            if a.dtype != _np.float64:
-                raise TypeError(f"{name}: dtype {a.dtype}, need float64")
+            a = _args.float64(name, v)
             if a.ndim != 1:
                 raise ValueError(f"{name}: {a.ndim} dimensions, need 1")
             return _np.ascontiguousarray(a)

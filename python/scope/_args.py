@@ -71,3 +71,17 @@ def plain(value: Any, path: str) -> Any:
             raise ValueError(f"overrides: {path} = {value}: not a finite number")
         return value
     raise TypeError(f"overrides: {path}: {type(value).__name__} is not a config value (a number, string, bool, list or table)")
+
+
+def float64(name: str, value: Any) -> Any:
+    """``value`` as a float64 numpy array: float64 as it is, float16/float32 and integer arrays
+    upcast (exactly for floats and for integers up to 2^53), anything else (bool, complex, strings,
+    objects, float128) a ``TypeError`` naming ``name`` and its dtype."""
+    import numpy as np
+
+    a = np.asarray(value)
+    if a.dtype == np.float64:
+        return a
+    if a.dtype.kind in "iu" or (a.dtype.kind == "f" and a.dtype.itemsize < 8):
+        return a.astype(np.float64)
+    raise TypeError(f"{name}: dtype {a.dtype}, need float64 (or a float32/float16/integer array, upcast to float64)")

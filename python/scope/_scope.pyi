@@ -2,7 +2,7 @@
 package's wrappers; these are its private building blocks."""
 
 from os import PathLike
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Literal, Optional, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -36,9 +36,18 @@ class Evaluator:
     def genome_len(self) -> int: ...
     @property
     def jobs(self) -> int: ...
+    @overload
     def evaluate(
-        self, genomes: npt.NDArray[np.float64], details: bool = False
-    ) -> Union[npt.NDArray[np.float64], Dict[str, Any]]: ...
+        self, genomes: npt.NDArray[np.float64], details: Literal[False] = ...
+    ) -> npt.NDArray[np.float64]: ...
+    @overload
+    def evaluate(
+        self, genomes: npt.NDArray[np.float64], details: Literal[True]
+    ) -> Dict[str, npt.NDArray[Any]]: ...
+    @overload
+    def evaluate(
+        self, genomes: npt.NDArray[np.float64], details: bool = ...
+    ) -> Union[npt.NDArray[np.float64], Dict[str, npt.NDArray[Any]]]: ...
 
 class Simulator:
     def __init__(self, config: Config) -> None: ...

@@ -1,6 +1,8 @@
 """What Python code expects of a library: errors it can catch (ValueError naming the field, no
 OverflowError, no command-line advice), numpy arrays as users hold them, picklable objects."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -79,3 +81,53 @@ def test_python_errors_give_python_advice_not_command_line_flags(tmp_path):
     assert "Config.from_toml" in str(e.value) and "--" not in str(e.value), e.value
     # force=True does what the message says.
     assert scope.evolve(cfg, d, force=True, progress=False)["finished"]
+
+
+def test_float32_and_integer_genomes_are_upcast_and_other_dtypes_refused():
+    cfg = short()
+    ev = scope.Evaluator(cfg, jobs=1)
+    g = np.random.default_rng(4).uniform(-1, 1, size=(3, cfg.genome_len)).astype(np.float32)
+    # float32 values are exactly float64 values: the same trials as the float64 array.
+    np.testing.assert_array_equal(ev.evaluate(g), ev.evaluate(g.astype(np.float64)))
+    ints = np.ones((2, cfg.genome_len), dtype=np.int64)
+    np.testing.assert_array_equal(ev.evaluate(ints), ev.evaluate(ints.astype(np.float64)))
+    np.testing.assert_array_equal(ev.evaluate(ints.tolist()), ev.evaluate(ints.astype(np.float64)))
+    for bad in (np.zeros((2, cfg.genome_len), dtype=complex), np.zeros((2, cfg.genome_len), dtype=bool),
+                np.full((2, cfg.genome_len), "1")):
+        with pytest.raises(TypeError, match=f"genomes: dtype {bad.dtype}, need float64"):
+            ev.evaluate(bad)
+    x = np.arange(54, dtype=np.int32).reshape(6, 9)
+    np.testing.assert_array_equal(scope.compress(x, 6, 9), scope.compress(x.astype(np.float64), 6, 9))
+    sim = scope.Simulator(cfg)
+    assert sim.run_trial(genome=g[0])["distance_m"] == scope.Simulator(cfg).run_trial(genome=g[0].astype(np.float64))["distance_m"]
+
+
+def test_type_checkers_know_the_array_form_from_the_dict_form(tmp_path):
+    # mypy reads the package's annotations (py.typed): evaluate() is an ndarray, evaluate(…,
+    # details=True) a dict, load_runs a pyarrow Table.
+    api = pytest.importorskip("mypy.api")
+    src = tmp_path / "use.py"
+    src.write_text(
+        "import numpy as np, scope\n"
+        "ev = scope.Evaluator(scope.Config.preset('paper'))\n"
+        "g = np.zeros((2, ev.genome_len))\n"
+        "reveal_type(ev.evaluate(g))\n"
+        "reveal_type(ev.evaluate(g, details=True))\n"
+        "ev.evaluate(g).shape\n"
+        "ev.evaluate(g, details=True)['distance_m']\n"
+    )
+    out, err, code = api.run([str(src), "--cache-dir", str(tmp_path / "cache"), "--no-error-summary",
+                              "--follow-imports", "silent", "--ignore-missing-imports"])
+    lines = [l for l in out.splitlines() if "Revealed type" in l]
+    assert len(lines) == 2, out + err
+    assert "numpy.ndarray" in lines[0] and "float64" in lines[0], lines[0]
+    assert re.search(r"dict\[(builtins\.)?str, numpy\.ndarray", lines[1]), lines[1]
+    # No error: `.shape` of the array form and `["distance_m"]` of the dict form type-check
+    # (with a Union return, both would be errors).
+    assert code == 0, out + err
+    # pyarrow has no type stubs, so mypy sees Any there; the annotation itself is the Table.
+    import typing
+
+    import pyarrow as pa
+
+    assert typing.get_type_hints(scope.load_runs)["return"] is pa.Table

@@ -136,7 +136,7 @@ def test_bad_genomes_are_errors_not_crashes():
     with pytest.raises(ValueError, match="108"):
         ev.evaluate(np.zeros((2, 107)))
     with pytest.raises(TypeError, match="float64"):
-        ev.evaluate(np.zeros((2, 108), dtype=np.float32))
+        ev.evaluate(np.zeros((2, 108), dtype=np.complex128))
     bad = np.zeros((2, 108))
     bad[1, 5] = np.nan
     with pytest.raises(ValueError, match=r"genomes\[1, 5\]"):
@@ -151,7 +151,7 @@ def test_bad_genomes_are_errors_not_crashes():
     with pytest.raises(ValueError, match="not finite"):
         scope.compress(np.full((6, 9), np.inf), 6, 9)
     with pytest.raises(TypeError):
-        scope.compress(np.zeros((6, 9), dtype=np.int64), 6, 9)
+        scope.compress(np.zeros((6, 9), dtype=object), 6, 9)
 
 
 def test_a_pycma_loop_improves_the_mean():
