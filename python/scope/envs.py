@@ -22,7 +22,11 @@
 - ``reset(seed=s)`` rebuilds the robot with run seed ``s`` (sensor noise, random pushes):
   the same seed and actions give the same episode, bit for bit.
 - ``info`` keys, always present: ``distance_m`` (float), ``step`` (int), ``frame`` (bool),
-  ``fault`` (str, empty when none).
+  ``fault`` (str, empty when none); the vector form has each as an array (``fault`` an
+  object array of str) and ``autoreset``.
+- Gymnasium's order is enforced: a NaN or infinite action is a ``ValueError`` naming its
+  index; ``step`` before ``reset``, or after the episode terminated or truncated, raises
+  ``gymnasium.error.ResetNeeded`` (the vector form resets an ended robot itself, next step).
 """
 
 from __future__ import annotations
@@ -83,14 +87,19 @@ class MantisEnv(gym.Env):
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         a = np.ascontiguousarray(np.asarray(action, dtype=np.float64).reshape(-1))
-        obs, reward, terminated, truncated, info = self._env.step(a)
+        try:
+            obs, reward, terminated, truncated, info = self._env.step(a)
+        except RuntimeError as e:  # before reset or after the end: Gymnasium's error for it
+            raise gym.error.ResetNeeded(str(e)) from None
         return obs, float(reward), bool(terminated), bool(truncated), info
 
 
 class MantisVectorEnv(VectorEnv):
     """``num_envs`` robots stepped together on Rust threads (the GIL released), with Gymnasium's
-    next-step autoreset: the step after an episode ends resets that robot (its action ignored)
-    and returns its first observation with reward 0. Robot ``i`` uses seed ``seed + i``."""
+    next-step autoreset: the step after an episode ends resets that robot (its action ignored,
+    though still checked) and returns its first observation with reward 0. Robot ``i`` uses
+    seed ``seed + i``. ``info``: arrays ``distance_m``, ``step``, ``frame``, ``fault`` (object
+    array of str, empty when none) and ``autoreset``."""
 
     metadata = {"render_modes": [], "autoreset_mode": getattr(gym.vector, "AutoresetMode", None) and gym.vector.AutoresetMode.NEXT_STEP}
 
@@ -126,7 +135,12 @@ class MantisVectorEnv(VectorEnv):
 
     def step(self, actions: Any):
         a = np.ascontiguousarray(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1))
-        return self._env.step(a)
+        try:
+            obs, reward, terminated, truncated, info = self._env.step(a)
+        except RuntimeError as e:  # a step before the first reset
+            raise gym.error.ResetNeeded(str(e)) from None
+        info["fault"] = np.array(info["fault"], dtype=object)
+        return obs, reward, terminated, truncated, info
 
 
 def register_envs() -> None:

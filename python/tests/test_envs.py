@@ -125,3 +125,44 @@ def test_bad_integers_are_value_errors_naming_them():
     env = gym.make("scope/Mantis-v0")
     with pytest.raises(ValueError, match="seed = -1"):
         env.reset(seed=-1)
+
+
+def test_gymnasiums_order_nan_actions_step_before_reset_and_after_the_end_are_errors():
+    env = scope.envs.MantisEnv(overrides={"sim": {"trial_steps": 5}})
+    zero = np.zeros(54)
+    with pytest.raises(gym.error.ResetNeeded, match="step before reset"):
+        env.step(zero)
+    env.reset(seed=0)
+    bad = zero.copy()
+    bad[7] = np.nan
+    with pytest.raises(ValueError, match=r"action\[7\] = NaN is not finite"):
+        env.step(bad)
+    bad[7] = -np.inf
+    with pytest.raises(ValueError, match=r"action\[7\] = -inf is not finite"):
+        env.step(bad)
+    # A refused action did not step the robot: the episode still has all its 5 steps.
+    for t in range(5):
+        _, _, term, trunc, info = env.step(zero)
+        assert info["step"] == t and term is False and trunc == (t == 4), (t, info)
+    with pytest.raises(gym.error.ResetNeeded, match="after the episode ended"):
+        env.step(zero)
+    # reset starts the next one.
+    env.reset()
+    assert env.step(zero)[4]["step"] == 0
+
+
+def test_the_vector_env_refuses_nan_actions_and_its_info_has_the_single_envs_keys():
+    vec = scope.envs.MantisVectorEnv(num_envs=2, overrides={"sim": {"trial_steps": 3}})
+    zeros = np.zeros((2, 54))
+    with pytest.raises(gym.error.ResetNeeded, match="step before reset"):
+        vec.step(zeros)
+    vec.reset(seed=0)
+    bad = zeros.copy()
+    bad[1, 2] = np.nan
+    with pytest.raises(ValueError, match=r"actions\[1, 2\] = NaN is not finite"):
+        vec.step(bad)
+    _, _, _, _, info = vec.step(zeros)
+    assert set(info) == {"distance_m", "step", "frame", "fault", "autoreset"}, info
+    assert (info["step"] == 0).all(), info  # the refused step moved no robot
+    assert info["fault"].dtype == object and list(info["fault"]) == ["", ""]
+    assert info["frame"].dtype == bool and info["distance_m"].shape == (2,)

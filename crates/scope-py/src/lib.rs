@@ -514,7 +514,7 @@ struct EnvCore {
     half: Vec<f64>,
     params: Vec<f64>,
     last_distance: f64,
-    done: bool,
+    episode: Episode,
     /// The observation, recomputed only when the pose history changes (once per cycle).
     obs_cache: Vec<f64>,
 }
@@ -545,7 +545,7 @@ impl EnvCore {
             half,
             params: vec![0.0; n],
             last_distance: 0.0,
-            done: true,
+            episode: Episode::NotStarted,
             obs_cache: Vec::new(),
         })
     }
@@ -570,45 +570,69 @@ impl EnvCore {
             *self = EnvCore::new(&self.setup.config, self.obs, s)?;
         }
         self.last_distance = 0.0;
-        self.done = false;
+        self.episode = Episode::Running;
         if let Some(r) = self.sim.start_trial() {
-            self.done = true;
+            self.episode = Episode::Ended;
             return Err(r.fault.unwrap_or_else(|| "the trial ended at once".into()));
         }
         Ok(self.observation())
     }
 
-    /// (obs, reward, terminated, truncated, distance, step, fault)
-    fn step(&mut self, action: &[f64]) -> Result<Step, String> {
+    /// Why `action` cannot be stepped (`what` names it in the message): a wrong length or a
+    /// value that is not finite (Gymnasium's environments refuse NaN actions rather than step
+    /// a robot whose gait is then undefined).
+    fn check_action(&self, what: &str, action: &[f64]) -> Result<(), EnvError> {
         if action.len() != self.params.len() {
-            return Err(format!(
-                "action: {} values, need {} (3 per motor)",
+            return Err(EnvError::Value(format!(
+                "{what}: {} values, need {} (3 per motor)",
                 action.len(),
                 self.params.len()
-            ));
+            )));
         }
-        if self.done {
-            self.reset(None)?;
+        if let Some(j) = action.iter().position(|a| !a.is_finite()) {
+            return Err(EnvError::Value(format!(
+                "{what}[{j}] = {} is not finite",
+                action[j]
+            )));
         }
+        Ok(())
+    }
+
+    /// One control step. Only between a reset and the episode's end (Gymnasium's order: a
+    /// step before `reset`, or after `terminated`/`truncated`, is an error, not a silent new
+    /// episode).
+    fn step(&mut self, action: &[f64]) -> Result<Step, EnvError> {
+        match self.episode {
+            Episode::NotStarted => {
+                return Err(EnvError::NeedsReset(
+                    "step before reset: call reset() first".into(),
+                ));
+            }
+            Episode::Ended => {
+                return Err(EnvError::NeedsReset(
+                    "step after the episode ended (terminated or truncated): call reset() first"
+                        .into(),
+                ));
+            }
+            Episode::Running => {}
+        }
+        self.check_action("action", action)?;
         for (i, a) in action.iter().enumerate() {
             // Outside [−1, 1] is clipped, as a Box space's bounds say.
-            let a = if a.is_finite() {
-                a.clamp(-1.0, 1.0)
-            } else {
-                0.0
-            };
-            self.params[i] = self.mid[i] + self.half[i] * a;
+            self.params[i] = self.mid[i] + self.half[i] * a.clamp(-1.0, 1.0);
         }
         let o = self
             .sim
             .step_trial(&self.params)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| EnvError::Value(e.to_string()))?;
         let fault = o.finished.as_ref().and_then(|r| r.fault.clone());
         let terminated = o.tipped_over || fault.is_some();
         let truncated = !terminated && o.finished.is_some();
         let reward = o.distance_m - self.last_distance;
         self.last_distance = o.distance_m;
-        self.done = terminated || truncated;
+        if terminated || truncated {
+            self.episode = Episode::Ended;
+        }
         // Tipped over mid-trial: the episode ends here; the next reset (or step) starts a new one.
         // The history (hence the observation) changes only with a frame or a new trial.
         let obs = if o.frame || o.step == 0 || self.obs_cache.is_empty() {
@@ -626,6 +650,34 @@ impl EnvCore {
             frame: o.frame,
             fault: fault.unwrap_or_default(),
         })
+    }
+}
+
+/// Where an environment is in its episode.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Episode {
+    /// Made, never reset.
+    NotStarted,
+    Running,
+    /// Terminated or truncated: the next call must be a reset.
+    Ended,
+}
+
+/// Why a step was refused.
+enum EnvError {
+    /// A bad action (or the simulator's refusal): `ValueError`.
+    Value(String),
+    /// Out of Gymnasium's order (before `reset` or after the end): `RuntimeError`, which
+    /// `scope.envs` raises as `gymnasium.error.ResetNeeded`.
+    NeedsReset(String),
+}
+
+impl From<EnvError> for PyErr {
+    fn from(e: EnvError) -> PyErr {
+        match e {
+            EnvError::Value(m) => value_err(m),
+            EnvError::NeedsReset(m) => PyRuntimeError::new_err(m),
+        }
     }
 }
 
@@ -722,7 +774,7 @@ impl Env {
         let a = action.as_array().to_vec();
         let mut guard = self.core.lock().unwrap_or_else(|e| e.into_inner());
         let c = &mut *guard;
-        let s = py.detach(|| c.step(&a)).map_err(value_err)?;
+        let s = py.detach(|| c.step(&a))?;
         let i = info(py, &s)?;
         Ok((
             PyArray1::from_vec(py, s.obs),
@@ -833,6 +885,26 @@ impl VecEnv {
             )));
         }
         let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
+        // Every row is checked before any robot moves, so a refused step changes nothing.
+        let need = self.cores[0]
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .params
+            .len();
+        if a.ncols() != need {
+            return Err(value_err(format!(
+                "actions: {} columns, need {need} (3 per motor)",
+                a.ncols()
+            )));
+        }
+        for (i, r) in rows.iter().enumerate() {
+            if let Some(j) = r.iter().position(|v| !v.is_finite()) {
+                return Err(value_err(format!(
+                    "actions[{i}, {j}] = {} is not finite",
+                    r[j]
+                )));
+            }
+        }
         let resets = self
             .needs_reset
             .lock()
@@ -840,11 +912,11 @@ impl VecEnv {
             .clone();
         let cores = self.cores.clone();
         let items: Vec<usize> = (0..cores.len()).collect();
-        let out: Vec<Result<(Step, bool), String>> = py.detach(|| {
+        let out: Vec<Result<(Step, bool), EnvError>> = py.detach(|| {
             scope_run::pool::map(self.jobs, &items, |_, &i| {
                 let mut c = cores[i].lock().unwrap_or_else(|e| e.into_inner());
                 if resets[i] {
-                    let obs = c.reset(None)?;
+                    let obs = c.reset(None).map_err(EnvError::Value)?;
                     return Ok((
                         Step {
                             obs,
@@ -862,10 +934,7 @@ impl VecEnv {
                 c.step(&rows[i]).map(|s| (s, false))
             })
         });
-        let out: Vec<(Step, bool)> = out
-            .into_iter()
-            .collect::<Result<_, _>>()
-            .map_err(value_err)?;
+        let out: Vec<(Step, bool)> = out.into_iter().collect::<Result<_, _>>()?;
         {
             let mut nr = self.needs_reset.lock().unwrap_or_else(|e| e.into_inner());
             for (i, (s, _)) in out.iter().enumerate() {
@@ -882,6 +951,14 @@ impl VecEnv {
             "step",
             PyArray1::from_vec(py, out.iter().map(|(s, _)| s.step as u64).collect()),
         )?;
+        info.set_item(
+            "frame",
+            PyArray1::from_vec(py, out.iter().map(|(s, _)| s.frame).collect()),
+        )?;
+        // Why each robot's simulator stopped its episode ("" when it did not): a list here,
+        // an object array in `scope.envs` (numpy has no fixed-width type for these).
+        let faults: Vec<String> = out.iter().map(|(s, _)| s.fault.clone()).collect();
+        info.set_item("fault", faults)?;
         info.set_item(
             "autoreset",
             PyArray1::from_vec(py, out.iter().map(|(_, r)| *r).collect()),
