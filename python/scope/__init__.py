@@ -135,6 +135,15 @@ class Config:
     def __hash__(self) -> int:
         return hash(self.hash())
 
+    def __reduce__(self):
+        # Pickled as its TOML (what run folders record), read back and validated: the same
+        # config, hash for hash, in another process (multiprocessing, Ray, Dask).
+        return (_config_from_toml, (self.to_toml(),))
+
+
+def _config_from_toml(text: str) -> Config:
+    return Config.from_toml_str(text)
+
 
 def compress(x: Any, k1: int, k2: int) -> "_npt.NDArray[_np.float64]":
     """The orthonormal 2D DCT-II of ``x`` (shape (N, M); float64, or float32/float16/integer
@@ -174,13 +183,26 @@ class Evaluator:
     ``i % jobs``, each in order, so results are deterministic for a given ``jobs``.
     ``seed`` overrides the config's ``run.seed`` (the sensor-noise and condition streams).
     ``jobs``: threads, every core when None or -1 (joblib's convention).
+
+    Picklable (for multiprocessing, Ray, Dask) as its config, ``jobs`` and ``seed``: a copy
+    in another process gives the same reset-mode results; in continuous mode its robots
+    start from the start, as a new Evaluator's do (the robots' state is not carried over).
     """
 
     def __init__(self, config: Config, jobs: Optional[int] = None, seed: Optional[int] = None):
         if not isinstance(config, Config):
             raise TypeError(f"config: a scope.Config, not {type(config).__name__}")
-        self._e = _scope.Evaluator(config._c, _args.jobs(jobs), _args.seed("seed", seed))
+        self._seed = _args.seed("seed", seed)
+        self._e = _scope.Evaluator(config._c, _args.jobs(jobs), self._seed)
         self.config = config
+
+    def __reduce__(self):
+        # Pickled as (config, jobs, seed), with jobs as resolved here (so that a continuous-mode
+        # evaluator deals genomes to the same number of simulators in another process, on a
+        # machine with other cores). The simulators' state is not pickled: in continuous mode
+        # the copy's robots start from the start, as a new Evaluator's do; in reset mode every
+        # trial is a fresh simulator's anyway, so the copy gives the same results.
+        return (Evaluator, (self.config, self.jobs, self._seed))
 
     @property
     def genome_len(self) -> int:

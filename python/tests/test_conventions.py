@@ -131,3 +131,43 @@ def test_type_checkers_know_the_array_form_from_the_dict_form(tmp_path):
     import pyarrow as pa
 
     assert typing.get_type_hints(scope.load_runs)["return"] is pa.Table
+
+
+def test_config_and_evaluator_pickle_and_a_process_pool_gives_one_process_results():
+    import copy
+    import multiprocessing as mp
+    import pickle
+
+    cfg = short(80).with_overrides({"run": {"seed": 11}, "sim": {"sensor_noise_rad": 0.01}})
+    back = pickle.loads(pickle.dumps(cfg))
+    assert back == cfg and back.to_toml() == cfg.to_toml() and back.seed == 11
+    ev = scope.Evaluator(cfg, jobs=1, seed=4)
+    g = np.random.default_rng(5).uniform(-1, 1, size=(8, cfg.genome_len))
+    one = ev.evaluate(g)
+    clone = pickle.loads(pickle.dumps(ev))
+    assert clone.jobs == 1 and clone.config == cfg and clone._seed == 4
+    np.testing.assert_array_equal(clone.evaluate(g), one)
+    np.testing.assert_array_equal(copy.deepcopy(ev).evaluate(g), one)
+    # The seed travels: another seed's noise gives other distances.
+    assert not np.array_equal(scope.Evaluator(cfg, jobs=1, seed=5).evaluate(g), one)
+    # A pool of spawned processes (each unpickles the evaluator), 2 genomes per task.
+    with mp.get_context("spawn").Pool(2) as pool:
+        parts = pool.map(ev.evaluate, np.split(g, 4))
+    np.testing.assert_array_equal(np.concatenate(parts), one)
+    # Continuous mode: the copy starts its robots afresh, as a new evaluator of the same
+    # config, jobs and seed does (not where the original's robots are now).
+    cont = scope.Config.preset("paper").with_overrides({"sim": {"trial_steps": 60}})
+    ev = scope.Evaluator(cont, jobs=2, seed=3)
+    first = ev.evaluate(g)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(ev)).evaluate(g), first)
+    assert not np.array_equal(ev.evaluate(g), first)
+
+
+def test_the_multiprocessing_example_runs(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "multiprocessing_pool.py"
+    r = subprocess.run([sys.executable, str(example)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "distances (m):" in r.stdout, r.stdout + r.stderr
