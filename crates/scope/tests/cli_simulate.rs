@@ -204,3 +204,40 @@ fn physics_check_reports_every_metric_and_rejects_bad_input() {
         );
     }
 }
+
+#[test]
+fn under_the_release_preset_the_summary_counts_the_hand_over_windows() {
+    // Continuous mode: the first evaluation spans its 470 steps, each later one the 490 steps
+    // of whole cycles; the tripod under the release sign walks as under the mirrored one.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |preset: &str| {
+        ok_json(&scope_in(
+            dir.path(),
+            &[
+                "simulate", "--preset", preset, "--gait", "tripod", "--trials", "3",
+            ],
+        ))
+    };
+    let rel = run("release");
+    assert!(
+        (rel["trial_s"].as_f64().unwrap() - 470.0 * 0.032).abs() < 1e-9,
+        "{rel}"
+    );
+    assert!(
+        (rel["window_s"].as_f64().unwrap() - 490.0 * 0.032).abs() < 1e-9,
+        "{rel}"
+    );
+    let sim_s = rel["total"]["simulated_s"].as_f64().unwrap();
+    assert!(
+        (sim_s - (470.0 + 2.0 * 490.0) * 0.032).abs() < 1e-9,
+        "{rel}"
+    );
+    let paper = run("paper");
+    assert_eq!(paper["window_s"], paper["trial_s"]);
+    // The first trial has no predecessor: the same steps under both, and the tripod's
+    // reference angles are converted with the sign, so the same distance to the bit; the
+    // later windows are longer, so they walk further.
+    let d = |v: &Value, i: usize| v["trials"][i]["distance_m"].as_f64().unwrap();
+    assert_eq!(d(&rel, 0), d(&paper, 0));
+    assert!(d(&rel, 1) > d(&paper, 1), "{rel} {paper}");
+}

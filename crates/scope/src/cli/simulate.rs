@@ -216,7 +216,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let n = results.len() as f64;
     let dist: Vec<f64> = results.iter().map(|r| r.distance_m).collect();
-    let sim_s = args.trials as f64 * cfg.trial_steps as f64 * cfg.control_dt_s;
+    // Under `window = "handover"` every evaluation after the first spans whole cycles
+    // (`window_steps`, 490 instead of 470 steps).
+    let steps = if args.trials == 0 {
+        0.0
+    } else {
+        cfg.trial_steps as f64 + (args.trials - 1) as f64 * cfg.window_steps() as f64
+    };
+    let sim_s = steps * cfg.control_dt_s;
     let summary = json!({
         "source": source.describe(),
         "mode": match cfg.mode { TrialMode::Continuous => "continuous", TrialMode::Reset => "reset" },
@@ -225,6 +232,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "physics_dt_s": cfg.effective_physics_dt_s(),
         "substeps": cfg.substeps(),
         "trial_s": cfg.trial_steps as f64 * cfg.control_dt_s,
+        "window_s": cfg.window_steps() as f64 * cfg.control_dt_s,
         "trials": results.iter().enumerate().map(|(i, r)| {
             let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
             if let Value::Object(o) = &mut v {
