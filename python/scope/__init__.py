@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json as _json
 from pathlib import Path as _Path
-from typing import TYPE_CHECKING, Any, Dict, Literal, Mapping, Optional, Union, overload
+from typing import TYPE_CHECKING, Any, Callable, Dict, Literal, Mapping, Optional, Union, overload
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers only
     import numpy.typing as _npt
@@ -215,15 +215,23 @@ class Evaluator:
         return self._e.jobs
 
     @overload
-    def evaluate(self, genomes: Any, details: "Literal[False]" = ...) -> "_npt.NDArray[_np.float64]": ...
+    def evaluate(
+        self, genomes: Any, details: "Literal[False]" = ..., progress: Optional[Callable[[int, int], Any]] = ...
+    ) -> "_npt.NDArray[_np.float64]": ...
 
     @overload
-    def evaluate(self, genomes: Any, details: "Literal[True]") -> Dict[str, "_np.ndarray"]: ...
+    def evaluate(
+        self, genomes: Any, details: "Literal[True]", progress: Optional[Callable[[int, int], Any]] = ...
+    ) -> Dict[str, "_np.ndarray"]: ...
 
     @overload
-    def evaluate(self, genomes: Any, details: bool = ...) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]: ...
+    def evaluate(
+        self, genomes: Any, details: bool = ..., progress: Optional[Callable[[int, int], Any]] = ...
+    ) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]: ...
 
-    def evaluate(self, genomes: Any, details: bool = False) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]:
+    def evaluate(
+        self, genomes: Any, details: bool = False, progress: Optional[Callable[[int, int], Any]] = None
+    ) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]:
         """One 15 s trial per genome.
 
         ``genomes``: shape (B, genome_len) (or one genome of shape (genome_len,)), float64;
@@ -235,8 +243,19 @@ class Evaluator:
         ``fault_reason``, ``height_min_m``, ``height_max_m``, ``dx_m``, ``dy_m`` (the
         body's ground-plane displacement, raw_distance_m = sqrt(dx² + dy²)), ``rate_clamps``,
         ``limit_clamps``, ``tip_reset``.
+
+        ``progress``: called as ``progress(done, total)`` (trials finished, genomes) about every
+        0.1 s while the trials run and once at the end, e.g. for tqdm:
+        ``bar = tqdm(total=len(g)); ev.evaluate(g, progress=lambda d, n: bar.update(d - bar.n))``.
+        An exception it raises stops the trials and propagates.
+
+        Ctrl-C raises ``KeyboardInterrupt`` within about 0.1 s plus one trial (the trials stop
+        before their next one; the batch's results are not returned). A continuous-mode
+        evaluator is then wherever its robots stopped: make a new one to repeat its results.
         """
-        return self._e.evaluate(_genomes(genomes), bool(details))
+        if progress is not None and not callable(progress):
+            raise TypeError(f"progress: a callable (done, total), not {type(progress).__name__}")
+        return self._e.evaluate(_genomes(genomes), bool(details), progress)
 
 
 class Simulator:

@@ -2,7 +2,7 @@
 package's wrappers; these are its private building blocks."""
 
 from os import PathLike
-from typing import Any, Dict, Literal, Optional, Tuple, Union, overload
+from typing import Any, Callable, Dict, Literal, Optional, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -38,15 +38,24 @@ class Evaluator:
     def jobs(self) -> int: ...
     @overload
     def evaluate(
-        self, genomes: npt.NDArray[np.float64], details: Literal[False] = ...
+        self,
+        genomes: npt.NDArray[np.float64],
+        details: Literal[False] = ...,
+        progress: Optional[Callable[[int, int], Any]] = ...,
     ) -> npt.NDArray[np.float64]: ...
     @overload
     def evaluate(
-        self, genomes: npt.NDArray[np.float64], details: Literal[True]
+        self,
+        genomes: npt.NDArray[np.float64],
+        details: Literal[True],
+        progress: Optional[Callable[[int, int], Any]] = ...,
     ) -> Dict[str, npt.NDArray[Any]]: ...
     @overload
     def evaluate(
-        self, genomes: npt.NDArray[np.float64], details: bool = ...
+        self,
+        genomes: npt.NDArray[np.float64],
+        details: bool = ...,
+        progress: Optional[Callable[[int, int], Any]] = ...,
     ) -> Union[npt.NDArray[np.float64], Dict[str, npt.NDArray[Any]]]: ...
 
 class Simulator:

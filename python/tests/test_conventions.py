@@ -171,3 +171,63 @@ def test_the_multiprocessing_example_runs(tmp_path):
     example = Path(__file__).resolve().parents[1] / "examples" / "multiprocessing_pool.py"
     r = subprocess.run([sys.executable, str(example)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and "distances (m):" in r.stdout, r.stdout + r.stderr
+
+
+def test_a_progress_callback_sees_the_trials_finish_and_can_stop_them():
+    cfg = short(470)
+    g = np.random.default_rng(6).uniform(-1, 1, size=(24, cfg.genome_len))
+    for mode in ("reset", "continuous"):
+        c = cfg.with_overrides({"sim": {"mode": mode}})
+        calls = []
+        f = scope.Evaluator(c, jobs=2).evaluate(g, progress=lambda d, n: calls.append((d, n)))
+        # Watching changes nothing.
+        np.testing.assert_array_equal(f, scope.Evaluator(c, jobs=2).evaluate(g))
+        assert calls[-1] == (24, 24) and all(n == 24 for _, n in calls), calls
+        assert [d for d, _ in calls] == sorted({d for d, _ in calls}), calls  # rising, no repeats
+        assert len(calls) >= 2, calls  # ~0.3 s of trials: at least one report before the end
+
+    class Enough(Exception):
+        pass
+
+    def stop(done, total):
+        raise Enough(f"{done} of {total}")
+
+    with pytest.raises(Enough):
+        scope.Evaluator(cfg, jobs=1).evaluate(g, progress=stop)
+    with pytest.raises(TypeError, match="progress: a callable"):
+        scope.Evaluator(cfg, jobs=1).evaluate(g, progress=3)
+
+
+def test_ctrl_c_during_evaluate_raises_keyboard_interrupt_within_a_second(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    # 3000 full trials at jobs=1 take about a minute; SIGINT comes once they are running.
+    script = tmp_path / "long.py"
+    script.write_text(
+        "import sys, time, numpy as np, scope\n"
+        "cfg = scope.Config.preset('paper').with_overrides({'sim': {'mode': 'reset'}})\n"
+        "g = np.random.default_rng(0).uniform(-1, 1, size=(3000, cfg.genome_len))\n"
+        "ev = scope.Evaluator(cfg, jobs=1)\n"
+        "print('running', flush=True)\n"
+        "try:\n"
+        "    ev.evaluate(g)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', time.monotonic(), flush=True)\n"
+        "    sys.exit(3)\n"
+        "print('finished', flush=True)\n"
+    )
+    p = subprocess.Popen([sys.executable, str(script)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "running"
+        time.sleep(1.0)
+        sent = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+    finally:
+        p.kill()
+    assert p.returncode == 3, (out, err)
+    caught = float(out.split()[1])
+    assert caught - sent < 1.0, f"KeyboardInterrupt {caught - sent:.2f} s after SIGINT"

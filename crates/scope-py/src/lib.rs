@@ -290,40 +290,63 @@ impl Evaluator {
     }
 
     /// One trial per genome; see the Python docstring.
-    #[pyo3(signature = (genomes, details=false))]
+    #[pyo3(signature = (genomes, details=false, progress=None))]
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         genomes: PyReadonlyArray2<'py, f64>,
         details: bool,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = genomes_of(&genomes, self.setup.size.genes)?;
-        let setup = self.setup.clone();
-        let (jobs, pool) = (self.jobs, self.pool.clone());
-        let evals = py
-            .detach(move || {
-                if pool.is_empty() {
-                    return scope_run::par_evaluate(&setup, jobs, &g);
-                }
-                // Genome i goes to simulator i mod J, each in order: deterministic for a
-                // given J.
-                let parts: Vec<Vec<usize>> = (0..pool.len())
-                    .map(|s| (s..g.len()).step_by(pool.len()).collect())
-                    .collect();
-                let results = scope_run::pool::map(pool.len(), &parts, |s, idx| {
-                    let batch: Vec<Vec<f64>> = idx.iter().map(|&i| g[i].clone()).collect();
-                    let mut ev = pool[s].lock().unwrap_or_else(|e| e.into_inner());
-                    ev.evaluate_batch(&batch)
+        let total = g.len();
+        let watch = scope_run::Watch::default();
+        let (setup, jobs, pool) = (&self.setup, self.jobs, &self.pool);
+        // The trials run on a thread of their own while this one, every 100 ms, takes the GIL
+        // to run Python's signal handlers (Ctrl-C: `KeyboardInterrupt` within a trial, the
+        // trials stopping before their next one) and to report progress.
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let evals = py.detach(move || {
+            std::thread::scope(|s| {
+                let work = s.spawn(|| {
+                    let r = run_batch(setup, jobs, pool, &g, &watch);
+                    let _ = tx.send(());
+                    r
                 });
-                let mut out: Vec<Option<Eval>> = vec![None; g.len()];
-                for (idx, r) in parts.iter().zip(results) {
-                    for (&i, e) in idx.iter().zip(r?) {
-                        out[i] = Some(e);
+                let mut reported = None;
+                loop {
+                    let finished = !matches!(
+                        rx.recv_timeout(std::time::Duration::from_millis(100)),
+                        Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                    );
+                    let done = watch.done.load(Ordering::SeqCst);
+                    let checked = Python::attach(|py| -> PyResult<()> {
+                        py.check_signals()?;
+                        if let Some(cb) = &progress
+                            && reported != Some(done)
+                        {
+                            cb.bind(py).call1((done, total))?;
+                        }
+                        Ok(())
+                    });
+                    reported = Some(done);
+                    if let Err(e) = checked {
+                        watch.stop.store(true, Ordering::SeqCst);
+                        let _ = work.join();
+                        return Err(e);
+                    }
+                    if finished {
+                        break;
                     }
                 }
-                Ok(out.into_iter().flatten().collect())
+                match work.join() {
+                    Ok(r) => r
+                        .map_err(value_err)?
+                        .ok_or_else(|| PyRuntimeError::new_err("evaluation stopped")),
+                    Err(panic) => std::panic::resume_unwind(panic),
+                }
             })
-            .map_err(value_err)?;
+        })?;
         if details {
             Ok(self::details(py, &evals)?.into_any())
         } else {
@@ -331,6 +354,37 @@ impl Evaluator {
             Ok(PyArray1::from_vec(py, f).into_any())
         }
     }
+}
+
+/// The trials of `g`: in parallel and independent (reset mode, no `pool`), or genome i on
+/// continuous-mode simulator i mod J, each in order (deterministic for a given J). `None` if
+/// `watch` stopped them.
+fn run_batch(
+    setup: &RunSetup,
+    jobs: usize,
+    pool: &[Arc<Mutex<scope_run::Evaluator>>],
+    g: &[Vec<f64>],
+    watch: &scope_run::Watch,
+) -> Result<Option<Vec<Eval>>, scope_run::config::ConfigError> {
+    if pool.is_empty() {
+        return scope_run::par_evaluate_watched(setup, jobs, g, watch);
+    }
+    let parts: Vec<Vec<usize>> = (0..pool.len())
+        .map(|s| (s..g.len()).step_by(pool.len()).collect())
+        .collect();
+    let results = scope_run::pool::map(pool.len(), &parts, |s, idx| {
+        let batch: Vec<Vec<f64>> = idx.iter().map(|&i| g[i].clone()).collect();
+        let mut ev = pool[s].lock().unwrap_or_else(|e| e.into_inner());
+        ev.evaluate_batch_watched(&batch, watch)
+    });
+    let mut out: Vec<Option<Eval>> = vec![None; g.len()];
+    for (idx, r) in parts.iter().zip(results) {
+        let Some(r) = r? else { return Ok(None) };
+        for (&i, e) in idx.iter().zip(r) {
+            out[i] = Some(e);
+        }
+    }
+    Ok(Some(out.into_iter().flatten().collect()))
 }
 
 /// One robot of a config, for single trials.

@@ -7,6 +7,8 @@
 //! evaluator of the same setup, so its result is a function of (setup, genome) alone and does
 //! not depend on `jobs`.
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
 use scope_sim::{Simulator, TrialResult};
 
 use crate::config::ConfigError;
@@ -29,6 +31,27 @@ pub fn fitness(r: &TrialResult) -> f64 {
         0.0
     } else {
         r.distance_m
+    }
+}
+
+/// What a long evaluation reports and obeys between trials: the trials finished so far, and
+/// a stop flag that the caller sets (the Python layer on Ctrl-C, so that `KeyboardInterrupt`
+/// comes within a trial rather than at the end of the batch). Watching changes no result.
+#[derive(Debug, Default)]
+pub struct Watch {
+    /// Trials finished.
+    pub done: AtomicUsize,
+    /// Set to stop before the next trial.
+    pub stop: AtomicBool,
+}
+
+impl Watch {
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+
+    fn finished_one(&self) {
+        self.done.fetch_add(1, Ordering::SeqCst);
     }
 }
 
@@ -57,17 +80,34 @@ impl Evaluator {
     /// Runs one trial of each genome, in order, and then tells the encoder the batch ended (PCA
     /// fits after its first batch). Errors only for a genome of the wrong length.
     pub fn evaluate_batch(&mut self, genomes: &[Vec<f64>]) -> Result<Vec<Eval>, ConfigError> {
+        self.evaluate_batch_watched(genomes, &Watch::default())
+            .map(Option::unwrap_or_default)
+    }
+
+    /// [`Evaluator::evaluate_batch`], counting each finished trial in `watch` and checking its
+    /// stop flag before each trial: `None` if it stopped. A stopped batch leaves the robot where
+    /// its last trial did and does not end the batch for the encoder (PCA does not fit), so the
+    /// evaluator is then not where an uninterrupted one would be.
+    pub fn evaluate_batch_watched(
+        &mut self,
+        genomes: &[Vec<f64>],
+        watch: &Watch,
+    ) -> Result<Option<Vec<Eval>>, ConfigError> {
         let mut out = Vec::with_capacity(genomes.len());
         for g in genomes {
+            if watch.stopped() {
+                return Ok(None);
+            }
             self.policy.set_genome(g)?;
             let trial = self.sim.run_trial(&mut self.policy);
             out.push(Eval {
                 fitness: fitness(&trial),
                 trial,
             });
+            watch.finished_one();
         }
         self.policy.end_batch()?;
-        Ok(out)
+        Ok(Some(out))
     }
 
     /// The simulator (for snapshots).
@@ -99,28 +139,53 @@ pub fn par_evaluate(
     jobs: usize,
     genomes: &[Vec<f64>],
 ) -> Result<Vec<Eval>, ConfigError> {
+    par_evaluate_watched(setup, jobs, genomes, &Watch::default()).map(Option::unwrap_or_default)
+}
+
+/// [`par_evaluate`], counting each finished trial in `watch` and checking its stop flag before
+/// each trial: `None` if it stopped.
+pub fn par_evaluate_watched(
+    setup: &RunSetup,
+    jobs: usize,
+    genomes: &[Vec<f64>],
+    watch: &Watch,
+) -> Result<Option<Vec<Eval>>, ConfigError> {
     let reuse = setup.config.sim.mode == scope_sim::TrialMode::Reset;
-    crate::pool::map_with(
+    let one = |worker: &mut Option<Simulator>, g: &Vec<f64>| -> Result<Eval, ConfigError> {
+        let sim = match worker.take().filter(|_| reuse) {
+            Some(mut sim) => {
+                setup.seed_streams(&mut sim);
+                sim
+            }
+            None => setup.simulator()?,
+        };
+        let mut ev = Evaluator::from_parts(sim, setup.policy()?);
+        let mut e = ev.evaluate_batch(std::slice::from_ref(g))?;
+        *worker = Some(ev.into_parts().0);
+        e.pop()
+            .ok_or_else(|| ConfigError::Section("evaluation: no trial ran".into()))
+    };
+    let results = crate::pool::map_with(
         jobs,
         genomes,
         || None::<Simulator>,
         |worker, _, g| {
-            let sim = match worker.take().filter(|_| reuse) {
-                Some(mut sim) => {
-                    setup.seed_streams(&mut sim);
-                    sim
-                }
-                None => setup.simulator()?,
-            };
-            let mut ev = Evaluator::from_parts(sim, setup.policy()?);
-            let mut e = ev.evaluate_batch(std::slice::from_ref(g))?;
-            *worker = Some(ev.into_parts().0);
-            e.pop()
-                .ok_or_else(|| ConfigError::Section("evaluation: no trial ran".into()))
+            if watch.stopped() {
+                return None;
+            }
+            let r = one(worker, g);
+            watch.finished_one();
+            Some(r)
         },
-    )
-    .into_iter()
-    .collect()
+    );
+    let mut out = Vec::with_capacity(results.len());
+    for r in results {
+        match r {
+            Some(e) => out.push(e?),
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(out))
 }
 
 #[cfg(test)]
@@ -162,6 +227,38 @@ mod tests {
         let first = ev.evaluate_batch(&g[3..4]).unwrap();
         assert_eq!(first[0].fitness.to_bits(), one[3].fitness.to_bits());
         assert!(one.iter().any(|e| e.fitness != one[0].fitness));
+    }
+
+    #[test]
+    fn a_watch_counts_trials_changes_nothing_and_stops_before_the_next_trial() {
+        let f = |e: &[Eval]| e.iter().map(|x| x.fitness.to_bits()).collect::<Vec<_>>();
+        for mode in [
+            scope_sim::TrialMode::Reset,
+            scope_sim::TrialMode::Continuous,
+        ] {
+            let s = setup(mode);
+            let g = genomes(4, s.size.genes);
+            let w = Watch::default();
+            let watched = par_evaluate_watched(&s, 2, &g, &w).unwrap().unwrap();
+            assert_eq!(w.done.load(Ordering::SeqCst), 4);
+            assert_eq!(f(&watched), f(&par_evaluate(&s, 2, &g).unwrap()));
+            let w = Watch::default();
+            let a = Evaluator::new(&s)
+                .unwrap()
+                .evaluate_batch_watched(&g, &w)
+                .unwrap()
+                .unwrap();
+            assert_eq!(w.done.load(Ordering::SeqCst), 4);
+            let b = Evaluator::new(&s).unwrap().evaluate_batch(&g).unwrap();
+            assert_eq!(f(&a), f(&b));
+            // Stopped: no trial runs.
+            let w = Watch::default();
+            w.stop.store(true, Ordering::SeqCst);
+            assert!(par_evaluate_watched(&s, 2, &g, &w).unwrap().is_none());
+            let mut ev = Evaluator::new(&s).unwrap();
+            assert!(ev.evaluate_batch_watched(&g, &w).unwrap().is_none());
+            assert_eq!(w.done.load(Ordering::SeqCst), 0);
+        }
     }
 
     #[test]

@@ -40,7 +40,7 @@ pub mod run_lock;
 pub mod setup;
 
 pub use alternative::Alternative;
-pub use eval::{Eval, Evaluator, par_evaluate};
+pub use eval::{Eval, Evaluator, Watch, par_evaluate, par_evaluate_watched};
 pub use setup::RunSetup;
 
 /// Exit code of a run that was asked to stop by a signal (SIGINT, SIGTERM, SIGUSR1) and wrote a
