@@ -38,8 +38,29 @@ if getattr(_mujoco, "__version__", None) != _MUJOCO:
         f"is installed: pip install mujoco=={_MUJOCO}"
     )
 
+import importlib.util as _ilu  # noqa: E402
+
+if _ilu.find_spec(__name__ + "._scope") is None:
+    # Python imports ./scope first when run from inside python/ (the repository's source
+    # folder, which has no compiled extension): without this, `from . import _scope` fails as a
+    # "partially initialized module (most likely due to a circular import)".
+    _here = _Path(__file__).resolve().parent
+    _source = (_here.parent / "pyproject.toml").is_file()
+    raise ImportError(
+        f"scope: no compiled extension (scope._scope) in {_here}"
+        + (
+            ": this is the repository's source folder, which Python imports first when run from "
+            "inside python/. Run Python from another folder to use the installed package "
+            "(pip install ./python)."
+            if _source
+            else ": reinstall the package (pip install ./python)."
+        )
+    )
+
 from . import _args, _scope  # noqa: E402
 from ._runs import load_runs  # noqa: E402
+
+__version__: str = _scope.__version__
 
 if _scope.mujoco_version() != _MUJOCO:  # pragma: no cover - a build/packaging mismatch
     raise ImportError(
@@ -329,7 +350,6 @@ def load_genome(path: Union[str, _Path]) -> "tuple[Config, _np.ndarray]":
 # With Gymnasium installed, `import scope` registers scope/Mantis-v0 and scope/Quadruped-v0
 # (Gymnasium 1.x no longer loads plugins by itself; `gymnasium.make("scope.envs:scope/Mantis-v0")`
 # works without importing scope first).
-import importlib.util as _ilu  # noqa: E402
 
 if _ilu.find_spec("gymnasium") is not None:
     from . import envs as _envs  # noqa: E402,F401

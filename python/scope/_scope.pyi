@@ -7,6 +7,8 @@ from typing import Any, Callable, Dict, Literal, Optional, Tuple, Union, overloa
 import numpy as np
 import numpy.typing as npt
 
+__version__: str
+
 class Config:
     @staticmethod
     def preset(name: str) -> Config: ...

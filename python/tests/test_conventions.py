@@ -231,3 +231,21 @@ def test_ctrl_c_during_evaluate_raises_keyboard_interrupt_within_a_second(tmp_pa
     assert p.returncode == 3, (out, err)
     caught = float(out.split()[1])
     assert caught - sent < 1.0, f"KeyboardInterrupt {caught - sent:.2f} s after SIGINT"
+
+
+def test_version_is_the_wheels():
+    from importlib.metadata import version
+
+    assert scope.__version__ == version("scope-robotics") and scope.__version__.count(".") == 2
+
+
+def test_importing_from_inside_the_source_folder_says_to_run_from_elsewhere():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[1]  # python/, where ./scope is the source package
+    r = subprocess.run([sys.executable, "-c", "import scope"], cwd=src, capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "source folder" in r.stderr and "Run Python from another folder" in r.stderr, r.stderr
+    assert "circular import" not in r.stderr, r.stderr

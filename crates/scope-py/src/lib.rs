@@ -1055,6 +1055,8 @@ fn mujoco_version() -> String {
 
 #[pymodule]
 fn _scope(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The workspace's version, which maturin also gives the wheel (`scope.__version__`).
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Config>()?;
     m.add_class::<Evaluator>()?;
     m.add_class::<Simulator>()?;
