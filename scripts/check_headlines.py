@@ -367,6 +367,7 @@ def fmt(v, f):
 # The table: README text -> stats values
 
 Q5 = "docs/robustness-study/q5/fitness/stats.json"
+FID1 = "docs/fidelity/stage1/fidelity-stats.json"
 Q5C = "docs/robustness-study/q5/contrasts.md"
 GQ = "docs/generality/quadruped/stats.json"
 GR = "docs/generality/rough/stats.json"
@@ -448,6 +449,20 @@ PUSH_KINDS = ["push-* (pair)", "kick-[124] (pair)"]
 QD_ARMS = ["map-open-loop", "map-raw", "map-scope"]
 
 HEADLINES = [
+    # --- The fidelity study, stage 1 ---------------------------------------------------------
+    h("today's SCOPE is {r}× the authors' mean [{lo}, {hi}] (their value scaled to our 470-step "
+      "window) and SCOPE under the release's conventions {rr}× [{rlo}, {rhi}] (their window). The "
+      "two arms' difference, {d} m [{dlo}, {dhi}], is not significant (two-sided p = {p} "
+      "unadjusted)",
+      r=(J(FID1, "arms.scope.ratio"), "f3"), lo=(J(FID1, "arms.scope.ratio_ci[0]"), "f3"),
+      hi=(J(FID1, "arms.scope.ratio_ci[1]"), "f3"),
+      rr=(J(FID1, "arms.scope-release.ratio"), "f3"),
+      rlo=(J(FID1, "arms.scope-release.ratio_ci[0]"), "f3"),
+      rhi=(J(FID1, "arms.scope-release.ratio_ci[1]"), "f3"),
+      d=(J(FID1, "contrasts[a=scope-release,b=scope].diff_means"), "s2"),
+      dlo=(J(FID1, "contrasts[a=scope-release,b=scope].diff_means_ci[0]"), "s2"),
+      dhi=(J(FID1, "contrasts[a=scope-release,b=scope].diff_means_ci[1]"), "s2"),
+      p=(J(FID1, "contrasts[a=scope-release,b=scope].p"), "p")),
     # --- Q5, in the reproduction paragraph --------------------------------------------------
     h("no final-generation edge is detected at n = {n} per arm: medians {s} vs {r} m (SCOPE vs "
       "raw), one-sided p = {p}, and the ratio of medians raw / SCOPE, {ra} [{lo}, {hi}], still "
