@@ -23,8 +23,9 @@ import numpy as np
 import scope
 
 cfg = scope.Config.preset("paper").with_overrides({"sim": {"mode": "reset", "trial_steps": 100}})
-f = scope.Evaluator(cfg, jobs=1).evaluate(np.zeros((2, cfg.genome_len)))
-assert f.shape == (2,) and np.isfinite(f).all() and f[0] == f[1], f
+g = np.random.default_rng(1).uniform(-1, 1, size=(1, cfg.genome_len)).repeat(2, axis=0)
+f = scope.Evaluator(cfg, jobs=1).evaluate(g)
+assert f.shape == (2,) and np.isfinite(f).all() and f[0] == f[1] and f[0] > 0, f
 # The extension uses the library of the installed mujoco package, not one of the build's.
 import mujoco, pathlib
 maps = pathlib.Path("/proc/self/maps").read_text()
