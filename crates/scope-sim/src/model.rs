@@ -518,7 +518,8 @@ fn joint_signs(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<f64>, S
         }
         let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let z = v[2] / norm;
-        if !(z.abs() > 0.99) {
+        // Not "more than 0.99" (NaN included: a degenerate axis is refused too).
+        if z.abs().partial_cmp(&0.99) != Some(std::cmp::Ordering::Greater) {
             return Err(SimError::config(
                 "coxa_sign",
                 "\"release\"",

@@ -83,6 +83,9 @@ struct Linear {
 }
 
 impl Linear {
+    // 0.7071 is an arbitrary step of the weights' sine, not 1/√2 (kept: the weights are the
+    // test's data).
+    #[allow(clippy::approx_constant)]
     fn new(base: &[f64], inputs: usize) -> Linear {
         let w = (0..base.len() * inputs)
             .map(|k| (k as f64 * 0.7071).sin() * 1e-3)
