@@ -56,6 +56,8 @@ def plain(value: Any, path: str) -> Any:
         return out
     if isinstance(value, (list, tuple)):
         return [plain(v, f"{path}[{i}]") for i, v in enumerate(value)]
+    if type(value).__module__ == "numpy" and getattr(value, "ndim", 0) > 0:  # an ndarray: a list
+        return plain(value.tolist(), path)
     if isinstance(value, (str, bool)):
         return value
     # numpy scalars (np.float64, np.int32, np.bool_) → the Python number they hold.

@@ -47,9 +47,13 @@ def test_a_nan_in_an_override_names_its_field():
         cfg.with_overrides({"sim": {"physics_dt_s": np.float64("inf")}})
     with pytest.raises(TypeError, match=r"overrides: run.seed: object is not a config value"):
         cfg.with_overrides({"run": {"seed": object()}})
-    # numpy scalars are the numbers they hold.
+    # numpy scalars are the numbers they hold, numpy arrays lists.
     c = cfg.with_overrides({"run": {"seed": np.int64(7)}, "sim": {"trial_steps": np.int32(50)}})
     assert c.seed == 7 and c == cfg.with_overrides({"run": {"seed": 7}, "sim": {"trial_steps": 50}})
+    c = cfg.with_overrides({"compression": {"block3d": np.array([4, 2, 2])}})
+    assert c == cfg.with_overrides({"compression": {"block3d": [4, 2, 2]}}) and c != cfg
+    with pytest.raises(ValueError, match=r"overrides: compression.block3d\[1\] = nan"):
+        cfg.with_overrides({"compression": {"block3d": np.array([4.0, np.nan, 2.0])}})
     # A negative number where the config wants a count names the field too.
     with pytest.raises(ValueError, match=r"run.seed = -1: invalid value"):
         cfg.with_overrides({"run": {"seed": -1}})
