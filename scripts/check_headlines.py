@@ -368,6 +368,7 @@ def fmt(v, f):
 
 Q5 = "docs/robustness-study/q5/fitness/stats.json"
 FID1 = "docs/fidelity/stage1/fidelity-stats.json"
+FID2A = "docs/fidelity/stage2a/fidelity-stats.json"
 Q5C = "docs/robustness-study/q5/contrasts.md"
 GQ = "docs/generality/quadruped/stats.json"
 GR = "docs/generality/rough/stats.json"
@@ -463,6 +464,13 @@ HEADLINES = [
       dlo=(J(FID1, "contrasts[a=scope-release,b=scope].diff_means_ci[0]"), "s2"),
       dhi=(J(FID1, "contrasts[a=scope-release,b=scope].diff_means_ci[1]"), "s2"),
       p=(J(FID1, "contrasts[a=scope-release,b=scope].p"), "p")),
+    h("The sign convention alone changes SCOPE by {d} m [{lo}, {hi}] (two-sided p = {p} "
+      "unadjusted, n = {n} per arm)",
+      d=(J(FID2A, "contrasts[a=scope-sign,b=scope].diff_means"), "s2"),
+      lo=(J(FID2A, "contrasts[a=scope-sign,b=scope].diff_means_ci[0]"), "s2"),
+      hi=(J(FID2A, "contrasts[a=scope-sign,b=scope].diff_means_ci[1]"), "s2"),
+      p=(J(FID2A, "contrasts[a=scope-sign,b=scope].p"), "p"),
+      n=(Op("count", J(FID2A, "arms.scope-sign.M")), "int")),
     # --- Q5, in the reproduction paragraph --------------------------------------------------
     h("no final-generation edge is detected at n = {n} per arm: medians {s} vs {r} m (SCOPE vs "
       "raw), one-sided p = {p}, and the ratio of medians raw / SCOPE, {ra} [{lo}, {hi}], still "
