@@ -369,6 +369,7 @@ def fmt(v, f):
 Q5 = "docs/robustness-study/q5/fitness/stats.json"
 FID1 = "docs/fidelity/stage1/fidelity-stats.json"
 FID2A = "docs/fidelity/stage2a/fidelity-stats.json"
+FID2B = "docs/fidelity/stage2b/fidelity-stats.json"
 Q5C = "docs/robustness-study/q5/contrasts.md"
 GQ = "docs/generality/quadruped/stats.json"
 GR = "docs/generality/rough/stats.json"
@@ -471,6 +472,17 @@ HEADLINES = [
       hi=(J(FID2A, "contrasts[a=scope-sign,b=scope].diff_means_ci[1]"), "s2"),
       p=(J(FID2A, "contrasts[a=scope-sign,b=scope].p"), "p"),
       n=(Op("count", J(FID2A, "arms.scope-sign.M")), "int")),
+    h("The hand-over window alone changes it by {d} m [{lo}, {hi}] (two-sided p = {p} "
+      "unadjusted; the bound over the registered family of six, {b}, is not significant), to "
+      "{r}× the authors' mean [{rlo}, {rhi}].",
+      d=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means"), "s2"),
+      lo=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means_ci[0]"), "s2"),
+      hi=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means_ci[1]"), "s2"),
+      p=(J(FID2B, "contrasts[a=scope-window,b=scope].p"), "p"),
+      b=(J(FID2B, "contrasts[a=scope-window,b=scope].p_bound"), "f2"),
+      r=(J(FID2B, "arms.scope-window.ratio"), "f3"),
+      rlo=(J(FID2B, "arms.scope-window.ratio_ci[0]"), "f3"),
+      rhi=(J(FID2B, "arms.scope-window.ratio_ci[1]"), "f3")),
     # --- Q5, in the reproduction paragraph --------------------------------------------------
     h("no final-generation edge is detected at n = {n} per arm: medians {s} vs {r} m (SCOPE vs "
       "raw), one-sided p = {p}, and the ratio of medians raw / SCOPE, {ra} [{lo}, {hi}], still "
