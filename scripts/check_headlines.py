@@ -370,6 +370,7 @@ Q5 = "docs/robustness-study/q5/fitness/stats.json"
 FID1 = "docs/fidelity/stage1/fidelity-stats.json"
 FID2A = "docs/fidelity/stage2a/fidelity-stats.json"
 FID2B = "docs/fidelity/stage2b/fidelity-stats.json"
+FID2C = "docs/fidelity/stage2c/fidelity-stats.json"
 Q5C = "docs/robustness-study/q5/contrasts.md"
 GQ = "docs/generality/quadruped/stats.json"
 GR = "docs/generality/rough/stats.json"
@@ -474,7 +475,12 @@ HEADLINES = [
       n=(Op("count", J(FID2A, "arms.scope-sign.M")), "int")),
     h("The hand-over window alone changes it by {d} m [{lo}, {hi}] (two-sided p = {p} "
       "unadjusted; the bound over the registered family of six, {b}, is not significant), to "
-      "{r}× the authors' mean [{rlo}, {rhi}].",
+      "{r}× the authors' mean [{rlo}, {rhi}]; the history layout alone by {hd} m [{hlo}, {hhi}] "
+      "(two-sided p = {hp} unadjusted).",
+      hd=(J(FID2C, "contrasts[a=scope-history,b=scope].diff_means"), "s2"),
+      hlo=(J(FID2C, "contrasts[a=scope-history,b=scope].diff_means_ci[0]"), "s2"),
+      hhi=(J(FID2C, "contrasts[a=scope-history,b=scope].diff_means_ci[1]"), "s2"),
+      hp=(J(FID2C, "contrasts[a=scope-history,b=scope].p"), "p"),
       d=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means"), "s2"),
       lo=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means_ci[0]"), "s2"),
       hi=(J(FID2B, "contrasts[a=scope-window,b=scope].diff_means_ci[1]"), "s2"),
