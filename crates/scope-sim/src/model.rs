@@ -506,10 +506,11 @@ fn joint_signs(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<f64>, S
     if cfg.coxa_sign == crate::CoxaSign::Mirrored {
         return Ok(sign);
     }
-    let j = lay.robot.roles.len().max(1);
+    // Motors are leg-major: a leg's first joint is motor `leg · per_leg`.
+    let per_leg = lay.robot.roles.len().max(1);
     let torso = lay.torso_body;
     for leg in 0..lay.robot.legs.len() {
-        let jid = lay.joint_id[leg * j];
+        let jid = lay.joint_id[leg * per_leg];
         let mut v = m.jnt_axis()[jid];
         let mut b = m.jnt_bodyid()[jid] as usize;
         while b != torso && b != 0 {
@@ -525,7 +526,7 @@ fn joint_signs(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<f64>, S
                 "\"release\"",
                 format!(
                     "turns each leg's first joint about the torso's vertical, but {} turns about ({:.3}, {:.3}, {:.3}) in the torso's frame; use coxa_sign = \"mirrored\"",
-                    lay.robot.joint_name(leg * j),
+                    lay.robot.joint_name(leg * per_leg),
                     v[0] / norm,
                     v[1] / norm,
                     z
@@ -533,7 +534,7 @@ fn joint_signs(m: &MjModel, lay: &Layout, cfg: &SimConfig) -> Result<Vec<f64>, S
             ));
         }
         if z < 0.0 {
-            sign[leg * j] = -1.0;
+            sign[leg * per_leg] = -1.0;
         }
     }
     Ok(sign)
@@ -1058,19 +1059,8 @@ unsafe fn shorten_leg(m: &mut mujoco_rs::mujoco_c::mjModel, lay: &Layout, leg: u
     }
 }
 
-/// `v` rotated by the inverse of the unit quaternion `q` (w, x, y, z).
+/// `v` rotated by the inverse of the unit quaternion `q` (w, x, y, z): `rotate` by its
+/// conjugate.
 fn rotate_inverse(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
-    let (w, x, y, z) = (q[0], -q[1], -q[2], -q[3]);
-    // v' = v + 2w(u × v) + 2u × (u × v), u = (x, y, z).
-    let u = [x, y, z];
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let t = cross(u, v);
-    let t2 = cross(u, t);
-    [0, 1, 2].map(|k| v[k] + 2.0 * w * t[k] + 2.0 * t2[k])
+    rotate([q[0], -q[1], -q[2], -q[3]], v)
 }
