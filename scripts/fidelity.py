@@ -2,7 +2,7 @@
 """The fidelity study's numbers (docs/fidelity.md) from its run tree.
 
     scripts/fidelity.py runs/fidelity [--arms scope,scope-release] [--at 2000] \\
-        [--out docs/fidelity/stats-stage1.json] [--md]
+        [--with docs/fidelity/stage2c/fidelity-stats.json] [--out docs/fidelity/stats-stage1.json] [--md]
 
 Per run (each `ARM/run-i/evaluations.csv`): M, the mean of the children's distances over
 generations AT-99..AT (the plan's smoothed final value), and the best so far up to AT. Per arm:
@@ -19,6 +19,11 @@ when both its arms are in the tree. With all 6 present the Holm-adjusted p comes
 stats holm`; before, each row carries the bound min(1, 6p) (Holm's adjusted p never exceeds it).
 Each contrast also gets the difference of means with a two-sample percentile-bootstrap 95% CI
 (F2's prediction is "no difference", and a null is not equivalence).
+
+Run trees do not outlive a session, so a later stage can take the arms an earlier stage
+committed: `--with FILE` adds every arm of FILE (an earlier output of this script, at the same
+generation) that the tree's `--arms` do not name, exactly as FILE holds it (per-run M and the
+arm's summary, computed by this same code with the arm's own generator).
 
 Statistics come from scope itself (its tests check them against scipy); this script reads the
 runs and routes. Stdlib only.
@@ -145,6 +150,20 @@ def summarise(tree, arm, at, partial):
     }
 
 
+def committed_arms(path, at):
+    """The arms of an earlier output of this script, checked to be at generation `at`."""
+    try:
+        with open(path) as f:
+            old = json.load(f)
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"--with {path}: cannot read it as this script's JSON ({e})")
+    if old.get("plan") != "docs/fidelity.md" or not isinstance(old.get("arms"), dict):
+        raise SystemExit(f"--with {path}: not an output of scripts/fidelity.py (no 'plan'/'arms')")
+    if old.get("generation") != at:
+        raise SystemExit(f"--with {path}: measured at generation {old.get('generation')}, not --at {at}")
+    return old["arms"]
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("tree")
@@ -152,6 +171,8 @@ def main(argv):
     ap.add_argument("--at", type=int, default=2000, help="the generation measured (default 2000)")
     ap.add_argument("--out", help="write the JSON here (atomically) instead of stdout")
     ap.add_argument("--md", action="store_true", help="also print markdown tables to stderr")
+    ap.add_argument("--with", dest="with_", action="append", default=[], metavar="FILE",
+                    help="also take the arms of an earlier stage's committed JSON (repeatable)")
     ap.add_argument("--partial", action="store_true", help="skip runs that have not reached --at (to watch a stage)")
     a = ap.parse_args(argv)
     with open(os.path.join(a.tree, "experiment.toml"), "rb") as f:
@@ -160,6 +181,13 @@ def main(argv):
     for x in arms:
         if x not in every:
             raise SystemExit(f"--arms: {x!r} is not an arm of {a.tree} (arms: {', '.join(every)})")
+    # The committed arms are read (and checked) before any run is, so a wrong file fails first.
+    earlier = {}
+    for path in a.with_:
+        for x, s in committed_arms(path, a.at).items():
+            if x in arms or x in earlier:
+                raise SystemExit(f"--with {path}: arm {x!r} is also in the tree's --arms or another --with; name it in one place")
+            earlier[x] = dict(s, committed=path)
     out = {
         "plan": "docs/fidelity.md",
         "generation": a.at,
@@ -168,6 +196,8 @@ def main(argv):
         "arms": {x: summarise(a.tree, x, a.at, a.partial) for x in arms},
         "contrasts": [],
     }
+    for x, s in earlier.items():
+        out["arms"][x] = s
     with tempfile.TemporaryDirectory() as tmp:
         for x, ctrl in FAMILY:
             if x in out["arms"] and ctrl in out["arms"]:

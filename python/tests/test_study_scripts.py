@@ -296,3 +296,35 @@ def test_fidelity_holm_over_the_whole_family_and_refuses_unfinished_runs(tmp_pat
     assert failed.returncode != 0 and "has not reached generation 2000" in failed.stderr
     r = json.loads(fidelity(tmp_path, "--partial").stdout)
     assert r["arms"]["raw"]["runs"] == ["run-1", "run-2"]
+
+
+def test_fidelity_with_a_committed_stage_equals_the_whole_tree(tmp_path):
+    # Distinct overlaps, so the six p differ and Holm's order matters.
+    shift = {"scope": 0.0, "scope-sign": 0.15, "scope-window": 0.45, "scope-history": 1.0,
+             "scope-release": -0.25, "raw": 0.0, "raw-sign": 0.05, "raw-release": 0.6}
+    arms = {a: ("raw" if a.startswith("raw") else "scope", "handover" if a.endswith("release") else "trial",
+                [(9.0 + s + 0.1 * ((3 * i) % 5), 12.0 + s) for i in range(5)])
+            for a, s in shift.items()}
+    whole, early, late = (tmp_path / n for n in ("whole", "early", "late"))
+    for d in (whole, early, late):
+        d.mkdir()
+    fidelity_tree(whole, arms)
+    fidelity_tree(early, {a: v for a, v in arms.items() if not a.startswith("raw")})
+    fidelity_tree(late, {a: v for a, v in arms.items() if a.startswith("raw")})
+    full = json.loads(fidelity(whole).stdout)
+    fidelity(early, "--out", str(tmp_path / "early.json"))
+    joined = json.loads(fidelity(late, "--with", str(tmp_path / "early.json")).stdout)
+    assert len({c["p"] for c in full["contrasts"]}) > 3
+    assert joined["contrasts"] == full["contrasts"]
+    for a, s in full["arms"].items():
+        got = dict(joined["arms"][a])
+        assert got.pop("committed", None) == (None if a.startswith("raw") else str(tmp_path / "early.json"))
+        assert got == s
+    # An arm in both places, or a file measured at another generation, is refused.
+    env = dict(os.environ, SCOPE_BIN=scope_bin())
+    both = subprocess.run([sys.executable, str(ROOT / "scripts/fidelity.py"), str(whole), "--with",
+                           str(tmp_path / "early.json")], capture_output=True, text=True, env=env)
+    assert both.returncode != 0 and "also in the tree" in both.stderr
+    other = subprocess.run([sys.executable, str(ROOT / "scripts/fidelity.py"), str(late), "--at", "3000",
+                            "--with", str(tmp_path / "early.json")], capture_output=True, text=True, env=env)
+    assert other.returncode != 0 and "not --at 3000" in other.stderr
