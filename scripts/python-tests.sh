@@ -2,7 +2,7 @@
 # The Python package's tests (python/tests), as `make test` and CI run them: builds the wheel
 # once with `pip wheel ./python`, installs it with its test extras into a venv of its own
 # (target/pyvenv, created once), then runs pytest against the CLI that `cargo test` built
-# (target/debug/scope).
+# (target/debug/scope). Arguments go to pytest (`bash scripts/python-tests.sh -k load_runs`).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 venv="$root/target/pyvenv"
@@ -20,4 +20,4 @@ wheel=$(ls "$wheels"/*.whl)
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --force-reinstall "$wheel" >&2
 [ -x "$root/target/debug/scope" ] || cargo build -p scope >&2
 cd "$root"
-SCOPE_BIN="$root/target/debug/scope" "$venv/bin/python" -m pytest -q python/tests
+SCOPE_BIN="$root/target/debug/scope" "$venv/bin/python" -m pytest -q python/tests "$@"

@@ -2,10 +2,11 @@
 package's wrappers; these are its private building blocks."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, Literal, Optional, Tuple, Union, overload
+from typing import Any, Callable, Dict, List, Literal, Optional, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
+import pyarrow as pa
 
 __version__: str
 
@@ -117,3 +118,4 @@ def evolve_json(
 ) -> str: ...
 def mujoco_version() -> str: ...
 def load_genome(path: str) -> Tuple[Config, npt.NDArray[np.float64]]: ...
+def _load_runs(path: str) -> Tuple[pa.Table, List[Tuple[str, str]], List[str]]: ...

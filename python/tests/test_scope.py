@@ -188,6 +188,41 @@ def test_evolve_writes_the_clis_run_folder_that_load_runs_reads_as_scope_export(
     assert t.schema.equals(ref.schema), (t.schema, ref.schema)
     assert t.equals(ref)
     assert t.num_rows == 4 * 12
+    # An arm folder and one run-<i> folder give their own rows of the same table.
+    import pyarrow.compute as pc
+
+    arm = scope.load_runs(tree / "scope")
+    assert arm.equals(ref.filter(pc.equal(ref["arm"], "scope")))
+    one = scope.load_runs(tree / "scope" / "run-01")
+    assert one.equals(ref.filter(pc.and_(pc.equal(ref["arm"], "scope"), pc.equal(ref["run"], 1))))
+    # A run folder of any other name (`scope evolve --out r1`) is its own arm, run 0, as
+    # `scope export r1` says.
+    r1 = tmp_path / "r1"
+    scope.evolve(cfg, r1, progress=False)
+    out1 = tmp_path / "r1.parquet"
+    subprocess.run([scope_bin(), "export", str(r1), "--out", str(out1)], check=True, capture_output=True)
+    t1 = scope.load_runs(r1)
+    assert t1.equals(pq.read_table(out1))
+    assert t1.column("arm").to_pylist() == ["r1"] * 12 and set(t1.column("run").to_pylist()) == {0}
+    assert t1.column("seed").to_pylist() == [5] * 12
+
+
+def test_load_runs_warns_about_what_it_skips_and_raises_on_nothing(tmp_path):
+    good = tmp_path / "tree" / "a" / "run-0"
+    bad = tmp_path / "tree" / "a" / "run-1"
+    good.mkdir(parents=True)
+    bad.mkdir()
+    (good / "evaluations.csv").write_text("Generation,Individual,DistanceDifference,tag\n0,0,1.5,x\n0,1,2.5,\n")
+    (bad / "evaluations.csv").write_text("Generation,Fitness\n0,1\n")
+    with pytest.warns(UserWarning, match=r"skipped .*run-1: evaluations.csv has no Individual column"):
+        t = scope.load_runs(tmp_path / "tree")
+    assert t.column("fitness").to_pylist() == [1.5, 2.5]
+    assert t.column("tag").to_pylist() == ["x", None]
+    assert t.schema.field("seed").nullable and t.column("seed").null_count == 2
+    with pytest.raises(ValueError, match="nothing to read.*no Individual column"):
+        scope.load_runs(bad)
+    with pytest.raises(ValueError, match="not a folder"):
+        scope.load_runs(tmp_path / "missing")
 
 
 def test_evolve_takes_the_run_folders_lock(tmp_path):

@@ -1046,6 +1046,39 @@ fn load_genome<'py>(
     Ok((Config { inner: g.config }, PyArray1::from_vec(py, g.genome)))
 }
 
+/// Every evaluation under `path` (a run folder, an arm folder or a run tree) as a
+/// `pyarrow.Table`, with the runs skipped `(folder, why)` and the notes: [`scope_table::load`]
+/// builds the Arrow batches in Rust with the GIL released, and pyarrow takes them through the
+/// Arrow C stream interface, without a copy and without a Python object per row.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn _load_runs<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<(Bound<'py, PyAny>, Vec<(String, String)>, Vec<String>)> {
+    use arrow_array::RecordBatchIterator;
+    use arrow_array::ffi_stream::FFI_ArrowArrayStream;
+
+    let t = py.detach(|| scope_table::load(&path)).map_err(value_err)?;
+    let skipped = t
+        .skipped
+        .iter()
+        .map(|s| (s.path.display().to_string(), s.reason.clone()))
+        .collect();
+    let reader = RecordBatchIterator::new(t.batches.into_iter().map(Ok), t.schema);
+    let mut stream = Box::new(FFI_ArrowArrayStream::new(Box::new(reader)));
+    // pyarrow moves the stream out of this struct (leaving it released), so dropping the box
+    // afterwards frees nothing pyarrow holds; the batches' buffers now belong to pyarrow.
+    let addr = std::ptr::from_mut::<FFI_ArrowArrayStream>(&mut stream) as usize;
+    let reader = py
+        .import("pyarrow")?
+        .getattr("RecordBatchReader")?
+        .call_method1("_import_from_c", (addr,))?;
+    let table = reader.call_method0("read_all")?;
+    drop(stream);
+    Ok((table, skipped, t.notes))
+}
+
 /// The MuJoCo version this extension was built against (`3.17.0`).
 #[pyfunction]
 fn mujoco_version() -> String {
@@ -1066,5 +1099,6 @@ fn _scope(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evolve_json, m)?)?;
     m.add_function(wrap_pyfunction!(mujoco_version, m)?)?;
     m.add_function(wrap_pyfunction!(load_genome, m)?)?;
+    m.add_function(wrap_pyfunction!(_load_runs, m)?)?;
     Ok(())
 }

@@ -505,7 +505,7 @@ fn bad_extension_and_nothing_to_export_are_one_line_errors() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(
-        stderr.contains("nothing to export") && stderr.contains("no Individual column"),
+        stderr.contains("nothing to read") && stderr.contains("no Individual column"),
         "{stderr}"
     );
     assert!(!out_file.exists());

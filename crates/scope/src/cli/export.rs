@@ -1,4 +1,5 @@
-//! `scope export`: every evaluation of a run tree as one tidy Parquet or CSV table.
+//! `scope export`: every evaluation of a run folder, arm folder or run tree as one tidy Parquet
+//! or CSV table.
 
 use std::path::PathBuf;
 
@@ -8,8 +9,9 @@ use scope::export::{self, Format};
 /// Arguments of `scope export`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The run tree: DIR/<arm>/run-<i>/ as written by `scope compare` (unfinished runs are
-    /// exported with their rows so far).
+    /// A run folder (`scope evolve --out DIR`), an arm folder (DIR/run-<i>/) or a run tree
+    /// (DIR/<arm>/run-<i>/, as `scope compare` and `scope experiment run` write it);
+    /// unfinished runs are exported with their rows so far.
     dir: PathBuf,
     /// The table to write (atomically): one row per evaluation, columns arm, run, seed,
     /// generation, individual, evaluation, fitness, then the other columns of
