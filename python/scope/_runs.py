@@ -31,7 +31,8 @@ def load_runs(path: Union[str, os.PathLike]) -> pa.Table:
     ``generation``, ``individual``, ``evaluation`` (uint64; the row number within the run if
     the CSV has none), ``fitness`` (float64, the CSV's ``DistanceDifference``), then every
     other column of ``evaluations.csv`` under its name (``csv_``-prefixed if it is one of those
-    seven), typed over all runs: int64 if every non-empty value is an integer, float64 if every
+    seven), typed over all runs: bool for ``tipped_over`` (0/1 in the CSV), else int64 if
+    every non-empty value is an integer, float64 if every
     one is a number, else string; empty cells are null. One record batch per run.
 
     Unfinished runs give their rows so far. Unreadable runs are skipped with a

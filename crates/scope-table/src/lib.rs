@@ -25,7 +25,8 @@
 //!
 //! then every other column of `evaluations.csv` under its own name (prefixed `csv_` if the name
 //! is one of the seven above), in order of first appearance over the runs, typed over all runs
-//! together: Int64 if every non-empty value is an integer, else Float64 if every non-empty value
+//! together: Boolean for the engine's flag columns ([`FLAG_COLUMNS`], `tipped_over`) if every
+//! non-empty value is 0 or 1, else Int64 if every non-empty value is an integer, else Float64 if every non-empty value
 //! is a number, else Utf8; all nullable, an empty cell (or a run without the column) is null.
 //!
 //! A run that cannot be read (no or unreadable `evaluations.csv`, missing required columns, a
@@ -39,7 +40,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow_array::builder::{Float64Builder, Int64Builder, StringBuilder};
+use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
 use arrow_schema::{ArrowError, DataType, Field, Schema, SchemaRef};
 use serde::Deserialize;
@@ -49,6 +50,8 @@ use scope_run::run_folder::files;
 /// The type of a column of `evaluations.csv` beyond the seven fixed ones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum ColumnType {
+    /// One of the engine's flag columns ([`FLAG_COLUMNS`]) whose every non-empty value is 0 or 1.
+    Boolean,
     /// Every non-empty value is an integer (i64).
     Int64,
     /// Every non-empty value is a number (f64), not all integers.
@@ -61,6 +64,7 @@ impl ColumnType {
     /// The Arrow type of the column.
     pub fn arrow(self) -> DataType {
         match self {
+            ColumnType::Boolean => DataType::Boolean,
             ColumnType::Int64 => DataType::Int64,
             ColumnType::Float64 => DataType::Float64,
             ColumnType::Utf8 => DataType::Utf8,
@@ -78,6 +82,10 @@ pub const FIXED_COLUMNS: [&str; 7] = [
     "evaluation",
     "fitness",
 ];
+
+/// The engine's yes/no columns of `evaluations.csv`, written as 0/1: Boolean in the table when
+/// every non-empty value is 0 or 1 (else typed like any other column).
+pub const FLAG_COLUMNS: [&str; 1] = ["tipped_over"];
 
 /// A run folder that was not read, and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -173,6 +181,8 @@ struct Scanned {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Kind {
     Empty,
+    /// 0 or 1.
+    Bit,
     Int,
     Float,
     Text,
@@ -181,6 +191,8 @@ enum Kind {
 fn kind_of(s: &str) -> Kind {
     if s.is_empty() {
         Kind::Empty
+    } else if s == "0" || s == "1" {
+        Kind::Bit
     } else if s.parse::<i64>().is_ok() {
         Kind::Int
     } else if s.parse::<f64>().is_ok() {
@@ -190,9 +202,10 @@ fn kind_of(s: &str) -> Kind {
     }
 }
 
-fn column_type(k: Kind) -> ColumnType {
+fn column_type(name: &str, k: Kind) -> ColumnType {
     match k {
-        Kind::Int => ColumnType::Int64,
+        Kind::Bit if FLAG_COLUMNS.contains(&name) => ColumnType::Boolean,
+        Kind::Bit | Kind::Int => ColumnType::Int64,
         Kind::Float => ColumnType::Float64,
         // A column with no value at all has nothing to be a number.
         Kind::Empty | Kind::Text => ColumnType::Utf8,
@@ -250,7 +263,11 @@ pub fn load(dir: &Path) -> Result<Table, TableError> {
             why,
         });
     }
-    let types: Vec<ColumnType> = extra_kinds.iter().map(|&k| column_type(k)).collect();
+    let types: Vec<ColumnType> = extra_names
+        .iter()
+        .zip(&extra_kinds)
+        .map(|(n, &k)| column_type(n, k))
+        .collect();
     let schema = schema(&extra_names, &types);
     let mut batches = Vec::with_capacity(scanned.len());
     for s in scanned.iter_mut() {
@@ -530,6 +547,7 @@ fn check_row(
 
 /// One extra column being built, typed by the column's type over all runs.
 enum Builder {
+    Bool(BooleanBuilder),
     Int(Int64Builder),
     Float(Float64Builder),
     Text(StringBuilder),
@@ -538,6 +556,7 @@ enum Builder {
 impl Builder {
     fn new(ty: ColumnType, rows: usize) -> Builder {
         match ty {
+            ColumnType::Boolean => Builder::Bool(BooleanBuilder::with_capacity(rows)),
             ColumnType::Int64 => Builder::Int(Int64Builder::with_capacity(rows)),
             ColumnType::Float64 => Builder::Float(Float64Builder::with_capacity(rows)),
             ColumnType::Utf8 => Builder::Text(StringBuilder::with_capacity(rows, 8 * rows)),
@@ -549,6 +568,7 @@ impl Builder {
     fn push(&mut self, v: Option<&str>) {
         let v = v.filter(|t| !t.is_empty());
         match self {
+            Builder::Bool(b) => b.append_option(v.map(|t| t == "1")),
             Builder::Int(b) => b.append_option(v.and_then(|t| t.parse().ok())),
             Builder::Float(b) => b.append_option(v.and_then(|t| t.parse().ok())),
             Builder::Text(b) => b.append_option(v),
@@ -557,6 +577,7 @@ impl Builder {
 
     fn finish(self) -> ArrayRef {
         match self {
+            Builder::Bool(mut b) => Arc::new(b.finish()),
             Builder::Int(mut b) => Arc::new(b.finish()),
             Builder::Float(mut b) => Arc::new(b.finish()),
             Builder::Text(mut b) => Arc::new(b.finish()),
@@ -639,12 +660,25 @@ mod tests {
     fn kinds_widen_int_to_float_to_text() {
         assert_eq!(kind_of(""), Kind::Empty);
         assert_eq!(kind_of("-3"), Kind::Int);
+        assert_eq!(
+            (kind_of("0"), kind_of("1"), kind_of("2")),
+            (Kind::Bit, Kind::Bit, Kind::Int)
+        );
+        assert_eq!(column_type("tipped_over", Kind::Bit), ColumnType::Boolean);
+        assert_eq!(column_type("tipped_over", Kind::Int), ColumnType::Int64);
+        assert_eq!(column_type("rate_clamps", Kind::Bit), ColumnType::Int64);
         assert_eq!(kind_of("0.5"), Kind::Float);
         assert_eq!(kind_of("1e3"), Kind::Float);
         assert_eq!(kind_of("false"), Kind::Text);
-        assert_eq!(column_type(Kind::Int.max(Kind::Float)), ColumnType::Float64);
-        assert_eq!(column_type(Kind::Float.max(Kind::Text)), ColumnType::Utf8);
-        assert_eq!(column_type(Kind::Empty), ColumnType::Utf8);
+        assert_eq!(
+            column_type("x", Kind::Int.max(Kind::Float)),
+            ColumnType::Float64
+        );
+        assert_eq!(
+            column_type("x", Kind::Float.max(Kind::Text)),
+            ColumnType::Utf8
+        );
+        assert_eq!(column_type("x", Kind::Empty), ColumnType::Utf8);
     }
 
     #[test]
@@ -777,17 +811,35 @@ mod tests {
         // The row number stands in for a missing `evaluation` column.
         let e = t.batches[0].column(5).as_primitive::<UInt64Type>();
         assert_eq!((e.value(0), e.value(1)), (1, 2));
-        // An integer-only column stays Int64.
+        // An integer-only column stays Int64, 0/1 included unless it is a flag column; the
+        // flag column is Boolean while it holds only 0/1 and empties.
         write_run(
             &tmp.path().join("y/run-0"),
-            "Generation,Individual,DistanceDifference,n\n0,0,1,-4\n",
+            "Generation,Individual,DistanceDifference,n,tipped_over,b\n0,0,1,-4,1,1\n0,1,1,0,,0\n0,2,1,1,0,1\n",
             None,
         );
         let y = load(&tmp.path().join("y")).unwrap();
+        let types: Vec<ColumnType> = y.extra_columns.iter().map(|c| c.1).collect();
+        assert_eq!(
+            types,
+            [ColumnType::Int64, ColumnType::Boolean, ColumnType::Int64]
+        );
         assert_eq!(
             y.batches[0].column(7).as_primitive::<Int64Type>().value(0),
             -4
         );
+        let tipped = y.batches[0].column(8).as_boolean();
+        assert_eq!(
+            tipped.iter().collect::<Vec<_>>(),
+            [Some(true), None, Some(false)]
+        );
+        write_run(
+            &tmp.path().join("z/run-0"),
+            "Generation,Individual,DistanceDifference,tipped_over\n0,0,1,2\n",
+            None,
+        );
+        let z = load(&tmp.path().join("z")).unwrap();
+        assert_eq!(z.extra_columns[0].1, ColumnType::Int64);
     }
 
     #[test]

@@ -171,7 +171,7 @@ fn parquet_bytes(table: &scope_table::Table) -> Result<Vec<u8>, String> {
     w.into_inner().map_err(|e| e.to_string())
 }
 
-/// One cell as CSV text: integers and strings as they are, floats by Rust's shortest
+/// One cell as CSV text: integers and strings as they are, booleans `true` / `false`, floats by Rust's shortest
 /// round-trip form (`f64::to_string`), nulls empty.
 fn cell(col: &ArrayRef, i: usize) -> String {
     if col.is_null(i) {
@@ -179,6 +179,7 @@ fn cell(col: &ArrayRef, i: usize) -> String {
     }
     match col.data_type() {
         DataType::Utf8 => col.as_string::<i32>().value(i).to_string(),
+        DataType::Boolean => col.as_boolean().value(i).to_string(),
         DataType::UInt32 => col.as_primitive::<UInt32Type>().value(i).to_string(),
         DataType::UInt64 => col.as_primitive::<UInt64Type>().value(i).to_string(),
         DataType::Int64 => col.as_primitive::<Int64Type>().value(i).to_string(),
@@ -240,7 +241,7 @@ mod tests {
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(
             run.join("evaluations.csv"),
-            "Generation,Individual,DistanceDifference,k,note\n0,1,0.1,,x\n2,0,-1e-7,5,\n",
+            "Generation,Individual,DistanceDifference,k,note,tipped_over\n0,1,0.1,,x,1\n2,0,-1e-7,5,,0\n",
         )
         .unwrap();
         let out = tmp.path().join("t.csv");
@@ -248,9 +249,9 @@ mod tests {
         assert_eq!((s.rows, s.runs, s.arms), (2, 1, 1));
         assert_eq!(
             std::fs::read_to_string(&out).unwrap(),
-            "arm,run,seed,generation,individual,evaluation,fitness,k,note\n\
-             a,3,,0,1,1,0.1,,x\n\
-             a,3,,2,0,2,-0.0000001,5,\n"
+            "arm,run,seed,generation,individual,evaluation,fitness,k,note,tipped_over\n\
+             a,3,,0,1,1,0.1,,x,true\n\
+             a,3,,2,0,2,-0.0000001,5,,false\n"
         );
     }
 }

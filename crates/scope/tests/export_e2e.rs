@@ -235,7 +235,7 @@ fn write_tree(root: &Path) {
 /// The exported columns after the fixed seven, with the pyarrow type each must have: in order
 /// of first appearance (raw/run-0, raw/run-1, scope/run-0, scope/run-1), typed over all runs.
 const EXTRA: [(&str, &str); 8] = [
-    ("tipped_over", "int64"),
+    ("tipped_over", "bool"),
     ("rate_clamps", "int64"),
     ("limit_clamps", "int64"),
     ("sim_fault", "string"),
@@ -277,6 +277,11 @@ fn expected_rows() -> Vec<Value> {
                 let v = match cell(name).filter(|s| !s.is_empty()) {
                     None => Value::Null,
                     Some(s) => match ty {
+                        "bool" => json!(match s.as_str() {
+                            "0" => false,
+                            "1" => true,
+                            other => panic!("a flag column holds {other}"),
+                        }),
                         "int64" => json!(s.parse::<i64>().unwrap()),
                         "double" => json!(s.parse::<f64>().unwrap()),
                         _ => json!(s),
@@ -463,6 +468,7 @@ fn csv_export_reads_back_with_the_csv_crate() {
                     )
                 }
                 Value::Number(x) => assert_eq!(cell, x.to_string(), "row {i} {name}"),
+                Value::Bool(b) => assert_eq!(cell, b.to_string(), "row {i} {name}"),
                 other => panic!("unexpected {other}"),
             }
         }
