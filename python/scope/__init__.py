@@ -237,21 +237,25 @@ class Evaluator:
 
     @overload
     def evaluate(
-        self, genomes: Any, details: "Literal[False]" = ..., progress: Optional[Callable[[int, int], Any]] = ...
+        self, genomes: Any, details: "Literal[False]" = ..., progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> "_npt.NDArray[_np.float64]": ...
 
     @overload
     def evaluate(
-        self, genomes: Any, details: "Literal[True]", progress: Optional[Callable[[int, int], Any]] = ...
+        self, genomes: Any, details: "Literal[True]", progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> Dict[str, "_np.ndarray"]: ...
 
     @overload
     def evaluate(
-        self, genomes: Any, details: bool = ..., progress: Optional[Callable[[int, int], Any]] = ...
+        self, genomes: Any, details: bool = ..., progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]: ...
 
     def evaluate(
-        self, genomes: Any, details: bool = False, progress: Optional[Callable[[int, int], Any]] = None
+        self, genomes: Any, details: bool = False, progress: Optional[Callable[[int, int], Any]] = None,
+        seed: Optional[int] = None,
     ) -> Union["_npt.NDArray[_np.float64]", Dict[str, "_np.ndarray"]]:
         """One 15 s trial per genome.
 
@@ -270,13 +274,19 @@ class Evaluator:
         ``bar = tqdm(total=len(g)); ev.evaluate(g, progress=lambda d, n: bar.update(d - bar.n))``.
         An exception it raises stops the trials and propagates.
 
+        ``seed``: this call's trials draw their sensor noise and conditions (random pushes)
+        from ``seed``'s streams instead of the evaluator's (reset mode only; the evaluator is
+        left as it was). The same genomes with the same ``seed`` give the same trials, and
+        equal ``Evaluator(config, seed=seed)``'s whenever the inputs draw nothing from the run
+        seed (the DCT, raw and open-loop inputs); ``seed=None`` is the evaluator's own.
+
         Ctrl-C raises ``KeyboardInterrupt`` within about 0.1 s plus one trial (the trials stop
         before their next one; the batch's results are not returned). A continuous-mode
         evaluator is then wherever its robots stopped: make a new one to repeat its results.
         """
         if progress is not None and not callable(progress):
             raise TypeError(f"progress: a callable (done, total), not {type(progress).__name__}")
-        return self._e.evaluate(_genomes(genomes), bool(details), progress)
+        return self._e.evaluate(_genomes(genomes), bool(details), progress, _args.seed("seed", seed))
 
 
 class Simulator:

@@ -45,6 +45,7 @@ class Evaluator:
         genomes: npt.NDArray[np.float64],
         details: Literal[False] = ...,
         progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> npt.NDArray[np.float64]: ...
     @overload
     def evaluate(
@@ -52,6 +53,7 @@ class Evaluator:
         genomes: npt.NDArray[np.float64],
         details: Literal[True],
         progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> Dict[str, npt.NDArray[Any]]: ...
     @overload
     def evaluate(
@@ -59,6 +61,7 @@ class Evaluator:
         genomes: npt.NDArray[np.float64],
         details: bool = ...,
         progress: Optional[Callable[[int, int], Any]] = ...,
+        seed: Optional[int] = ...,
     ) -> Union[npt.NDArray[np.float64], Dict[str, npt.NDArray[Any]]]: ...
 
 class Simulator:

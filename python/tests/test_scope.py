@@ -257,3 +257,24 @@ def test_the_type_stubs_cover_every_public_name_of_the_extension():
             members = {m.name for m in top[name].body if isinstance(m, ast.FunctionDef)}
             for attr in (a for a in dir(obj) if not a.startswith("_")):
                 assert attr in members, f"scope._scope.{name}.{attr} has no stub"
+
+
+def test_a_per_call_seed_draws_fresh_noise_that_a_fresh_evaluator_of_that_seed_draws():
+    cfg = scope.Config.preset("paper").with_overrides(
+        {"sim": {"mode": "reset", "trial_steps": 100, "sensor_noise_rad": 0.05}, "run": {"seed": 3}}
+    )
+    ev = scope.Evaluator(cfg, jobs=2)
+    g = np.random.default_rng(0).uniform(-1, 1, (3, ev.genome_len))
+    base = ev.evaluate(g)
+    fresh = ev.evaluate(g, seed=11)
+    assert not np.array_equal(fresh, base)
+    # The same as an evaluator made with that seed, and the same again on a second call.
+    assert np.array_equal(fresh, scope.Evaluator(cfg, jobs=1, seed=11).evaluate(g))
+    assert np.array_equal(ev.evaluate(g, seed=11), fresh)
+    # The evaluator itself is unchanged.
+    assert np.array_equal(ev.evaluate(g), base)
+    with pytest.raises(ValueError, match="seed"):
+        ev.evaluate(g, seed=-1)
+    cont = scope.Evaluator(cfg.with_overrides({"sim": {"mode": "continuous"}}))
+    with pytest.raises(ValueError, match="reset"):
+        cont.evaluate(g, seed=1)

@@ -290,18 +290,34 @@ impl Evaluator {
     }
 
     /// One trial per genome; see the Python docstring.
-    #[pyo3(signature = (genomes, details=false, progress=None))]
+    #[pyo3(signature = (genomes, details=false, progress=None, seed=None))]
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         genomes: PyReadonlyArray2<'py, f64>,
         details: bool,
         progress: Option<Py<PyAny>>,
+        seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let g = genomes_of(&genomes, self.setup.size.genes)?;
         let total = g.len();
         let watch = scope_run::Watch::default();
-        let (setup, jobs, pool) = (&self.setup, self.jobs, &self.pool);
+        // A per-call stream seed: reset-mode trials are fresh simulators, so this call's
+        // noise is that seed's and the evaluator is left as it was. A continuous-mode
+        // evaluator's robots carry their streams from call to call, so it has none.
+        let reseeded = match seed {
+            None => None,
+            Some(_) if !self.pool.is_empty() => {
+                return Err(value_err(
+                    "seed: a per-call seed needs sim.mode = \"reset\" (a continuous-mode \
+                     evaluator's robots carry their noise streams from call to call; make a \
+                     new Evaluator(config, seed=...) instead)",
+                ));
+            }
+            Some(s) => Some(self.setup.with_stream_seed(s)),
+        };
+        let setup = reseeded.as_ref().unwrap_or(&self.setup);
+        let (jobs, pool) = (self.jobs, &self.pool);
         // The trials run on a thread of their own while this one, every 100 ms, takes the GIL
         // to run Python's signal handlers (Ctrl-C: `KeyboardInterrupt` within a trial, the
         // trials stopping before their next one) and to report progress.

@@ -230,6 +230,29 @@ mod tests {
     }
 
     #[test]
+    fn a_stream_seed_draws_the_noise_of_that_run_seed_and_changes_nothing_else() {
+        let mut c = Config::default();
+        c.sim.mode = scope_sim::TrialMode::Reset;
+        c.sim.trial_steps = 60;
+        c.sim.sensor_noise_rad = 0.05;
+        let s = RunSetup::resolve(&c).unwrap();
+        let g = genomes(3, s.size.genes);
+        let f = |e: &[Eval]| e.iter().map(|x| x.fitness.to_bits()).collect::<Vec<_>>();
+        let base = f(&par_evaluate(&s, 2, &g).unwrap());
+        let other = s.with_stream_seed(c.run.seed + 1);
+        assert_eq!(other.config.hash(), s.config.hash());
+        let fresh = f(&par_evaluate(&other, 2, &g).unwrap());
+        assert_ne!(fresh, base, "another stream seed must draw other noise");
+        let mut c1 = c.clone();
+        c1.run.seed += 1;
+        let resolved = f(&par_evaluate(&RunSetup::resolve(&c1).unwrap(), 1, &g).unwrap());
+        assert_eq!(fresh, resolved);
+        // The run's own seed is the default stream seed.
+        let same = f(&par_evaluate(&s.with_stream_seed(c.run.seed), 1, &g).unwrap());
+        assert_eq!(same, base);
+    }
+
+    #[test]
     fn a_watch_counts_trials_changes_nothing_and_stops_before_the_next_trial() {
         let f = |e: &[Eval]| e.iter().map(|x| x.fitness.to_bits()).collect::<Vec<_>>();
         for mode in [

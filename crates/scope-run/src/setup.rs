@@ -42,6 +42,9 @@ pub struct RunSetup {
     pub dims: Dims,
     /// Features, genes, active genes and gait parameters of the policy.
     pub size: PolicySize,
+    /// The seed of the trials' sensor-noise and condition streams: the run's seed, unless
+    /// [`RunSetup::with_stream_seed`] chose another.
+    pub stream_seed: u64,
 }
 
 impl RunSetup {
@@ -114,7 +117,20 @@ impl RunSetup {
             choices,
             robot,
             size,
+            stream_seed: cfg.run.seed,
         })
+    }
+
+    /// This setup with its trials' sensor noise and conditions (random pushes) drawn from
+    /// `seed`'s streams instead of the run seed's; nothing else changes (the config and its
+    /// hash, the run-time choices, any fitted or drawn state of the inputs). For fresh noise
+    /// on the same policy: with seed s, a reset-mode trial equals that of a setup resolved
+    /// with `run.seed = s` whenever the inputs draw nothing from the run seed.
+    pub fn with_stream_seed(&self, seed: u64) -> RunSetup {
+        RunSetup {
+            stream_seed: seed,
+            ..self.clone()
+        }
     }
 
     /// The input kind and policy.
@@ -148,7 +164,7 @@ impl RunSetup {
     }
 
     /// A fresh simulator of this setup, its sensor noise and conditions (random pushes) seeded
-    /// from the run's seed, each from its own stream.
+    /// from [`RunSetup::stream_seed`] (the run's seed), each from its own stream.
     pub fn simulator(&self) -> Result<Simulator, ConfigError> {
         let mut sim = Simulator::new(&self.config.sim)
             .map_err(|e| ConfigError::Section(format!("simulator: {e}")))?;
@@ -159,11 +175,11 @@ impl RunSetup {
     /// Seeds a simulator's sensor-noise and condition streams as [`RunSetup::simulator`] does.
     pub fn seed_streams(&self, sim: &mut Simulator) {
         sim.seed_sensor_noise(inputs::sub_seed(
-            self.config.run.seed,
+            self.stream_seed,
             inputs::seeds::SENSOR_NOISE,
         ));
         sim.seed_conditions(inputs::sub_seed(
-            self.config.run.seed,
+            self.stream_seed,
             inputs::seeds::CONDITIONS,
         ));
     }
