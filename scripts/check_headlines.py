@@ -371,6 +371,7 @@ FID1 = "docs/fidelity/stage1/fidelity-stats.json"
 FID2A = "docs/fidelity/stage2a/fidelity-stats.json"
 FID2B = "docs/fidelity/stage2b/fidelity-stats.json"
 FID2C = "docs/fidelity/stage2c/fidelity-stats.json"
+FID3 = "docs/fidelity/stage3/fidelity-stats.json"
 Q5C = "docs/robustness-study/q5/contrasts.md"
 GQ = "docs/generality/quadruped/stats.json"
 GR = "docs/generality/rough/stats.json"
@@ -489,6 +490,22 @@ HEADLINES = [
       r=(J(FID2B, "arms.scope-window.ratio"), "f3"),
       rlo=(J(FID2B, "arms.scope-window.ratio_ci[0]"), "f3"),
       rhi=(J(FID2B, "arms.scope-window.ratio_ci[1]"), "f3")),
+    h("Raw under the release's conventions is {rr}× the authors' baseline (raw-release vs raw "
+      "{d} m [{lo}, {hi}]; the sign alone on raw {sd} m [{slo}, {shi}]); after Holm over the "
+      "registered six contrasts, none is significant (smallest Holm p {hp}). The registered "
+      "decision rule holds (raw-release's {rr} lies inside SCOPE-release's CI), so `paper` and the "
+      "defaults are to adopt the three conventions; a weak test (today's raw, {r}, also lies "
+      "inside today's SCOPE CI)",
+      rr=(J(FID3, "arms.raw-release.ratio"), "f3"), r=(J(FID3, "arms.raw.ratio"), "f3"),
+      d=(J(FID3, "contrasts[a=raw-release,b=raw].diff_means"), "s2"),
+      lo=(J(FID3, "contrasts[a=raw-release,b=raw].diff_means_ci[0]"), "s2"),
+      hi=(J(FID3, "contrasts[a=raw-release,b=raw].diff_means_ci[1]"), "s2"),
+      sd=(J(FID3, "contrasts[a=raw-sign,b=raw].diff_means"), "s2"),
+      slo=(J(FID3, "contrasts[a=raw-sign,b=raw].diff_means_ci[0]"), "s2"),
+      shi=(J(FID3, "contrasts[a=raw-sign,b=raw].diff_means_ci[1]"), "s2"),
+      hp=(Op("min", [J(FID3, f"contrasts[a={a},b={b}].p_holm") for a, b in
+                     (("scope-sign", "scope"), ("scope-window", "scope"), ("scope-history", "scope"),
+                      ("scope-release", "scope"), ("raw-sign", "raw"), ("raw-release", "raw"))]), "f2")),
     # --- Q5, in the reproduction paragraph --------------------------------------------------
     h("no final-generation edge is detected at n = {n} per arm: medians {s} vs {r} m (SCOPE vs "
       "raw), one-sided p = {p}, and the ratio of medians raw / SCOPE, {ra} [{lo}, {hi}], still "
