@@ -1062,16 +1062,15 @@ fn load_genome<'py>(
     Ok((Config { inner: g.config }, PyArray1::from_vec(py, g.genome)))
 }
 
+/// `_load_runs`'s answer: the table, the runs skipped `(folder, why)`, the notes.
+type LoadedRuns<'py> = (Bound<'py, PyAny>, Vec<(String, String)>, Vec<String>);
+
 /// Every evaluation under `path` (a run folder, an arm folder or a run tree) as a
 /// `pyarrow.Table`, with the runs skipped `(folder, why)` and the notes: [`scope_table::load`]
 /// builds the Arrow batches in Rust with the GIL released, and pyarrow takes them through the
 /// Arrow C stream interface, without a copy and without a Python object per row.
 #[pyfunction]
-#[allow(clippy::type_complexity)]
-fn _load_runs<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-) -> PyResult<(Bound<'py, PyAny>, Vec<(String, String)>, Vec<String>)> {
+fn _load_runs<'py>(py: Python<'py>, path: PathBuf) -> PyResult<LoadedRuns<'py>> {
     use arrow_array::RecordBatchIterator;
     use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 
