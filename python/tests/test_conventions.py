@@ -177,6 +177,17 @@ def test_the_multiprocessing_example_runs(tmp_path):
     assert r.returncode == 0 and "distances (m):" in r.stdout, r.stdout + r.stderr
 
 
+def test_the_ray_example_gives_one_process_results(tmp_path):
+    # Ray is a test extra: its tasks unpickle the evaluator in Ray's worker processes.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "ray_tasks.py"
+    r = subprocess.run([sys.executable, str(example)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "distances (m):" in r.stdout, r.stdout + r.stderr
+
+
 def test_a_progress_callback_sees_the_trials_finish_and_can_stop_them():
     cfg = short(470)
     g = np.random.default_rng(6).uniform(-1, 1, size=(24, cfg.genome_len))
