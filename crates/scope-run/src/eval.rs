@@ -203,12 +203,16 @@ mod tests {
             .collect()
     }
 
-    fn setup(mode: scope_sim::TrialMode) -> RunSetup {
+    fn config(mode: scope_sim::TrialMode) -> Config {
         let mut c = Config::default();
         c.sim.mode = mode;
         // Short trials: this tests the bookkeeping, not the gait.
         c.sim.trial_steps = 60;
-        RunSetup::resolve(&c).unwrap()
+        c
+    }
+
+    fn setup(mode: scope_sim::TrialMode) -> RunSetup {
+        RunSetup::resolve(&config(mode)).unwrap()
     }
 
     #[test]
@@ -231,9 +235,7 @@ mod tests {
 
     #[test]
     fn a_stream_seed_draws_the_noise_of_that_run_seed_and_changes_nothing_else() {
-        let mut c = Config::default();
-        c.sim.mode = scope_sim::TrialMode::Reset;
-        c.sim.trial_steps = 60;
+        let mut c = config(scope_sim::TrialMode::Reset);
         c.sim.sensor_noise_rad = 0.05;
         let s = RunSetup::resolve(&c).unwrap();
         let g = genomes(3, s.size.genes);

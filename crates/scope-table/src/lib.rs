@@ -298,7 +298,11 @@ fn run_index(name: &str) -> Option<u32> {
 
 /// A folder's name (`.` and `..` by what they resolve to).
 fn folder_name(p: &Path) -> String {
-    let p = fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    last_name(&fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()))
+}
+
+/// A path's last component as it is (`run` if it has none).
+fn last_name(p: &Path) -> String {
     p.file_name()
         .map_or_else(|| "run".to_string(), |n| n.to_string_lossy().into_owned())
 }
@@ -332,9 +336,9 @@ fn find_runs(dir: &Path) -> Result<Vec<RunDir>, TableError> {
     if dir.join(files::EVALUATIONS).is_file() {
         // `.` and `..` have no name of their own: name the folder by what it resolves to.
         let full = fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        let own = folder_name(&full);
+        let own = last_name(&full);
         let (arm, run) = match run_index(&own) {
-            Some(i) => (full.parent().map_or_else(|| "run".into(), folder_name), i),
+            Some(i) => (full.parent().map_or_else(|| "run".into(), last_name), i),
             None => (own, 0),
         };
         return Ok(vec![RunDir {

@@ -517,55 +517,36 @@ fn bad_extension_and_nothing_to_export_are_one_line_errors() {
     assert!(!out_file.exists());
 }
 
+/// Exports `dir` to the CSV file `out` and returns its rows (the header left out).
+fn export_rows(dir: &Path, out: &Path) -> Vec<Vec<String>> {
+    let o = scope_export(&[dir.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    csv::Reader::from_path(out)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect()
+}
+
 #[test]
 fn a_single_run_folder_and_an_arm_folder_export_their_own_rows_of_the_tree() {
     let tmp = tempfile::tempdir().unwrap();
     let tree = tmp.path().join("tree");
     write_tree(&tree);
-    let whole = tmp.path().join("whole.csv");
-    let out = scope_export(&[tree.to_str().unwrap(), "--out", whole.to_str().unwrap()]);
-    assert!(out.status.success());
-    let rows = |p: &Path| -> Vec<Vec<String>> {
-        csv::Reader::from_path(p)
-            .unwrap()
-            .records()
-            .map(|r| r.unwrap().iter().map(String::from).collect())
-            .collect()
-    };
-    let all = rows(&whole);
+    let all = export_rows(&tree, &tmp.path().join("whole.csv"));
     // The arm folder: its runs, under its name.
-    let arm = tmp.path().join("arm.csv");
-    let out = scope_export(&[
-        tree.join("raw").to_str().unwrap(),
-        "--out",
-        arm.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let arm = export_rows(&tree.join("raw"), &tmp.path().join("arm.csv"));
     let raw: Vec<_> = all.iter().filter(|r| r[0] == "raw").cloned().collect();
     assert!(!raw.is_empty());
     // The arm's columns are typed over its runs only, so compare the seven fixed columns.
     let fixed =
         |t: &[Vec<String>]| -> Vec<Vec<String>> { t.iter().map(|r| r[..7].to_vec()).collect() };
-    assert_eq!(fixed(&rows(&arm)), fixed(&raw));
+    assert_eq!(fixed(&arm), fixed(&raw));
     // One run-<i> folder: arm from its parent, run from its name.
-    let one = tmp.path().join("one.csv");
-    let out = scope_export(&[
-        tree.join("raw").join("run-1").to_str().unwrap(),
-        "--out",
-        one.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let one = export_rows(&tree.join("raw").join("run-1"), &tmp.path().join("one.csv"));
     let run1: Vec<_> = raw.iter().filter(|r| r[1] == "1").cloned().collect();
     assert!(!run1.is_empty() && run1.len() < raw.len());
-    assert_eq!(fixed(&rows(&one)), fixed(&run1));
+    assert_eq!(fixed(&one), fixed(&run1));
     // A run folder of any other name (`scope evolve --out r1`) is its own arm, run 0.
     let r1 = tmp.path().join("r1");
     fs::create_dir_all(&r1).unwrap();
@@ -575,15 +556,8 @@ fn a_single_run_folder_and_an_arm_folder_export_their_own_rows_of_the_tree() {
     )
     .unwrap();
     fs::write(r1.join("summary.json"), "{\"seed\": 42}").unwrap();
-    let r1_out = tmp.path().join("r1.csv");
-    let out = scope_export(&[r1.to_str().unwrap(), "--out", r1_out.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(
-        rows(&r1_out),
+        export_rows(&r1, &tmp.path().join("r1.csv")),
         [
             ["r1", "0", "42", "0", "0", "1", "0.5"],
             ["r1", "0", "42", "1", "1", "2", "2"],
